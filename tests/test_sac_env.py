@@ -49,8 +49,10 @@ def test_spaces_and_start_area() -> None:
                 rtol=1e-5,
                 atol=1e-6,
             )
-            # The previous action part of the observation is zero at the start of an episode.
-            assert np.all(obs[9:] == 0.0)
+            # At the start of an episode the previous action is zero and the previous
+            # relative velocity is the current one (no heave yet).
+            assert np.all(obs[9:12] == 0.0)
+            np.testing.assert_array_equal(obs[12:15], obs[3:6])
             assert isinstance(info["turbulence_seed"], int)
 
 
@@ -128,9 +130,9 @@ def test_observation_carries_the_previous_action() -> None:
         env.reset(seed=3)
         action = np.array([0.4, -0.7, 2.0])  # the last component is clipped to 1
         obs, *_ = env.step(action)
-        np.testing.assert_allclose(obs[9:], [0.4, -0.7, 1.0], atol=1e-7)
+        np.testing.assert_allclose(obs[9:12], [0.4, -0.7, 1.0], atol=1e-7)
         obs, *_ = env.step(np.zeros(3))
-        assert np.all(obs[9:] == 0.0)
+        assert np.all(obs[9:12] == 0.0)
 
 
 def test_turbulence_scale_option_scales_the_gusts() -> None:
@@ -159,3 +161,52 @@ def test_turbulence_scale_option_scales_the_gusts() -> None:
         for bad in (-0.1, 1.5, float("nan")):
             with pytest.raises(ValueError, match="turbulence_scale"):
                 env.reset(seed=5, options={"turbulence_scale": bad})
+
+
+def test_observation_carries_the_previous_relative_velocity() -> None:
+    """obs[12:15] is the normalised (du, dv, dw) that obs[3:6] held one decision earlier."""
+    with RendezvousEnv(EnvParams()) as env:
+        obs0, _ = env.reset(seed=4)
+        obs1, *_ = env.step(np.zeros(3))
+        obs2, *_ = env.step(np.zeros(3))
+        np.testing.assert_array_equal(obs1[12:15], obs0[3:6])
+        np.testing.assert_array_equal(obs2[12:15], obs1[3:6])
+        assert not np.array_equal(obs2[12:15], obs2[3:6])
+
+
+def test_start_holds_station_with_the_tanker() -> None:
+    """The formation start: the receiver's velocity relative to the (resting) drogue is the start
+    jitter only (speed +/- 1 m/s, heading +/- 0.5 deg: <= 1.05 m/s sideways), not the gust it
+    starts in; the cold start drifts with the local air (sigma 3 m/s per axis)."""
+    p = EnvParams()
+    cold = EnvParams(start=dataclasses.replace(p.start, formation=False))
+    worst_formation = np.zeros(3)
+    worst_cold = np.zeros(3)
+    with RendezvousEnv(p) as env, RendezvousEnv(cold) as env_cold:
+        for seed in range(6):
+            env.reset(seed=seed)
+            env_cold.reset(seed=seed)
+            worst_formation = np.maximum(worst_formation, np.abs(env.true_state()[3:6]))
+            worst_cold = np.maximum(worst_cold, np.abs(env_cold.true_state()[3:6]))
+    assert worst_formation[0] <= p.start.jitter_speed_mps + 0.05
+    assert worst_formation[1] <= 1.05
+    assert worst_formation[2] <= 0.05
+    assert worst_cold.max() > 2.0
+
+
+def test_policy_sees_the_low_passed_drogue_and_the_gate_the_true_one() -> None:
+    """raw_state() (the observation) is relative to the filtered target, true_state() to the
+    drogue itself: equal at the start, apart once the hose swings, and the target moves less
+    than the drogue about the tanker."""
+    with RendezvousEnv(EnvParams(), drogue_kind=DrogueModelKind.HOSE) as env:
+        env.reset(seed=5)
+        np.testing.assert_array_equal(env.raw_state(), env.true_state())
+        drogue_z, target_z = [], []
+        for _ in range(40):
+            env.step(np.zeros(3))
+            drogue_z.append(env.true_state()[2])
+            target_z.append(env.raw_state()[2])
+        gap = np.abs(np.array(drogue_z) - np.array(target_z))
+        assert gap.max() > 0.05
+        # Receiver motion is common to both; the difference is the drogue's swing alone.
+        assert np.std(np.diff(target_z)) < np.std(np.diff(drogue_z))

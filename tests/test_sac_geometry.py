@@ -92,9 +92,14 @@ def test_observation_divides_by_the_scales_and_clips() -> None:
         _drogue(drogue_pos),
         TRACK,
         scales,
+        previous_velocity_mps=(2.5, -50.0, 1.0),
     )
     assert obs.dtype == np.float32
-    np.testing.assert_allclose(obs, [-0.5, 5.0, -0.4, 0, 0, 0, 0.5, 0.5, -0.5, 0, 0, 0], atol=1e-6)
+    np.testing.assert_allclose(
+        obs,
+        [-0.5, 5.0, -0.4, 0, 0, 0, 0.5, 0.5, -0.5, 0, 0, 0, 0.5, -5.0, 0.2],
+        atol=1e-6,
+    )
 
 
 GATE = GateParams(

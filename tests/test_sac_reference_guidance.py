@@ -13,9 +13,9 @@ SEEDS = (10_000, 10_001, 10_002)
 
 def test_reference_law_reaches_the_gate_in_the_paper_scenario() -> None:
     """Closed loop in the full paper scenario (wake + sigma_w = 3 m/s): every seed ends at the
-    aligned gate. The law is not perfect (it reached the gate in 37 of 40 demonstration
-    episodes and 27 of 30 episodes on the full hose), so this is a check of the loop signs and
-    gains on three seeds, not a success-rate claim."""
+    aligned gate. The law is not perfect (environment v5: 99 of 100 demonstration episodes,
+    119 of 120 tuning-check episodes on the full hose), so this is a check of the loop signs
+    and gains on three seeds, not a success-rate claim."""
     with RendezvousEnv() as env:
         law = ReferenceGuidance(env.params.action.as_tuple(), 1.0 / env.params.decision_rate_hz)
         for seed in SEEDS:

@@ -12,6 +12,7 @@ from refuel_sac_node.demonstrations import (
     DemonstrationAnchor,
     behaviour_clone,
     collect_demonstrations,
+    dagger,
     warm_up_critic,
 )
 from refuel_sac_node.env import RendezvousEnv
@@ -147,6 +148,43 @@ def test_demonstrations_fill_the_buffer_and_the_clone_imitates_them(
     assert demonstration_seed(2, 0) not in {episode_seed(2, k) for k in range(1000)}
 
 
+def test_dagger_labels_the_clones_own_states_with_the_law(tmp_path: Path) -> None:
+    """One DAgger round of one episode: the clone flies (its actions are in the replay buffer),
+    every state it visits is labelled with the reference law's action there (checked by
+    replaying the executed actions in a second environment with a second law), the aggregate
+    keeps the demonstrations in front, and the re-fit moves the actor."""
+    import torch
+    from refuel_sac_node.reference_guidance import ReferenceGuidance
+    from refuel_sac_node.train import _build_model
+
+    config = TrainConfig(Algorithm.SAC, 3, 1, tmp_path, net_arch=(32, 32), learning_starts=0)
+    with RendezvousEnv() as env, RendezvousEnv() as replay:
+        model = _build_model(config, env, 0.99)
+        demo_obs, demo_act, _ = collect_demonstrations(model, env, [demonstration_seed(3, 0)])
+        behaviour_clone(model, demo_obs, demo_act, steps=50, seed=0, batch_size=64)
+        n_demo = len(demo_act)
+        weights = [p.detach().clone() for p in model.actor.parameters()]
+        seed = demonstration_seed(3, 1)
+        obs_all, act_all, rounds = dagger(
+            model, env, [[seed]], demo_obs, demo_act, steps=20, seed=0, batch_size=64
+        )
+        flown = rounds[0]["transitions"]
+        assert len(act_all) == len(obs_all) == n_demo + flown and flown > 0
+        np.testing.assert_array_equal(obs_all[:n_demo], demo_obs)
+        executed = model.replay_buffer.actions[n_demo : n_demo + flown, 0]
+        law = ReferenceGuidance(replay.params.action.as_tuple(), 0.2)
+        obs, _ = replay.reset(seed=seed)
+        for k in range(flown):
+            np.testing.assert_allclose(obs, obs_all[n_demo + k], atol=1e-6)
+            np.testing.assert_allclose(
+                law.action(replay.raw_state()), act_all[n_demo + k], atol=1e-6
+            )
+            obs, *_ = replay.step(executed[k])
+        assert any(
+            not torch.equal(a, b) for a, b in zip(weights, model.actor.parameters(), strict=True)
+        )
+
+
 def test_demonstration_anchor_freezes_then_pulls_towards_the_demonstrations(
     tmp_path: Path,
 ) -> None:
@@ -166,7 +204,7 @@ def test_demonstration_anchor_freezes_then_pulls_towards_the_demonstrations(
             actions,
             weight=1000.0,
             freeze_steps=3,
-            decay_steps=100,
+            decay_steps=300,
             seed=0,
             batch_size=256,
         )
@@ -186,9 +224,10 @@ def test_demonstration_anchor_freezes_then_pulls_towards_the_demonstrations(
             return float(np.mean((model.predict(obs, deterministic=True)[0] - actions) ** 2))
 
         before = error()
-        model.train(gradient_steps=150, batch_size=64)
-        assert error() < 0.7 * before  # measured 0.57: 100 Adam steps of a decaying pull
-        assert anchor.updates == 153 and anchor.current_weight() == 0.0
+        model.train(gradient_steps=350, batch_size=64)
+        ratio = error() / before
+        assert ratio < 0.5, ratio  # 300 Adam steps of a decaying pull; measured 0.26
+        assert anchor.updates == 353 and anchor.current_weight() == 0.0
         anchor.remove()
         anchor.remove()
         assert model.actor.optimizer.step == anchor._original_step

@@ -5,6 +5,7 @@ sac_node:
     decision_rate_hz: 5.0
     tracker_rate_hz: 50.0
     time_limit_s: 45.0
+    target_filter_time_constant_s: 1.5
     start:
       behind_m: 50.0
       below_m: 10.0
@@ -13,6 +14,7 @@ sac_node:
       jitter_z_m: 3.0
       jitter_speed_mps: 1.0
       jitter_heading_rad: 0.008726646259971648
+      formation: true
     gate:
       range_m: 10.0
       lateral_tol_m: 2.0

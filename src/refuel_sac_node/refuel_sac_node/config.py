@@ -32,7 +32,7 @@ NODE_NAME = "sac_node"
 
 #: Environment version, written next to a shipped policy: bump it whenever the observation,
 #: the action mapping, the dynamics or the termination rules change meaning.
-ENV_VERSION = "rendezvous-v4"
+ENV_VERSION = "rendezvous-v5"
 
 #: Half span of the receiver [m]: the 2.5 t receiver is a Learjet 24 scaled by (m/m_ref)^(1/3)
 #: (refuel_sim_node.aircraft_params): 34.0 ft * 0.751 = 7.8 m span. Used as the clearance that
@@ -83,9 +83,17 @@ class StartParams:
         low=0.0,
         high=0.3,
     )
+    formation: bool = param(
+        True,
+        "start holding station: ground velocity along the (jittered) heading at the (jittered) "
+        "speed, turned into the local relative wind (InitialCondition.formation, as the "
+        "mission's start); false: trimmed in the local air, drifting with the gust it starts in",
+    )
 
     def __post_init__(self) -> None:
         _check_finite_fields(self)
+        if not isinstance(self.formation, bool):
+            raise ParameterError("formation", "expected true/false")
         if self.behind_m - self.jitter_x_m <= HANDOVER_RANGE_M:
             raise ParameterError(
                 "behind_m", "start (minus jitter) must lie outside the docking gate"
@@ -361,6 +369,15 @@ class EnvParams:
         high=500.0,
     )
     time_limit_s: float = param(45.0, "episode time-out [s]", low=1.0)
+    target_filter_time_constant_s: float = param(
+        1.5,
+        "time constant of the low-passed drogue the policy observes [s] "
+        "(refuel_sac_node.target_filter; 0 = the instantaneous drogue, as in v4). Design "
+        "choice: the velocity's corner (0.11 Hz) is half the hose's first lateral mode "
+        "(0.22 Hz), and 1.5 s is short against the 20-40 s rendezvous",
+        low=0.0,
+        high=20.0,
+    )
     start: StartParams = param(StartParams(), "start area")
     gate: GateParams = param(GateParams(), "docking gate")
     corridor: CorridorParams = param(CorridorParams(), "approach corridor")

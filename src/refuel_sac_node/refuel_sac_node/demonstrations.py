@@ -15,7 +15,7 @@ actor's loss. The algorithm (SB3 SAC or DDPG) and its hyper-parameters are uncha
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -27,6 +27,11 @@ from refuel_sac_node.reference_guidance import ReferenceGuidance
 #: Behaviour-cloning gradient steps on the demonstrations (actor mean vs demonstrated action;
 #: about 10 passes over 100 demonstration episodes at batch 256).
 DEFAULT_BC_STEPS = 4_000
+#: DAgger (:func:`dagger`): clone episodes per round, and cloning steps on the aggregate after
+#: each round (about two passes over it at batch 256). One round already took the clone from
+#: 0 to 25 of 25 gate arrivals in our trial (rounds 2-4: 25/25 each).
+DEFAULT_DAGGER_EPISODES = 25
+DEFAULT_DAGGER_BC_STEPS = 6_000
 #: Demonstration anchor (:class:`DemonstrationAnchor`): BC weight at the first actor update
 #: (comparable to the critic's action gradient, |dQ/da| of order 10-50 per unit action with
 #: returns of order 100), actor updates skipped at the start (about 40 episodes), and the
@@ -43,47 +48,114 @@ BC_EXPLORATION_STD = 0.2
 DEFAULT_CRITIC_WARMUP_STEPS = 4_000
 
 
+def _fly_labelled(
+    model: Any,
+    env: RendezvousEnv,
+    seed: int,
+    guide: ReferenceGuidance,
+    act: Callable[[npt.NDArray[np.float32]], npt.NDArray[np.float32]] | None,
+    observations: list[npt.NDArray[np.float32]],
+    labels: list[npt.NDArray[np.float32]],
+) -> str:
+    """One episode: execute ``act(obs)`` (None: the reference law itself), label every visited
+    observation with the law's action, add each executed transition to ``model.replay_buffer``
+    (SB3 layout: truncations flagged so the target still bootstraps). Returns the outcome."""
+    obs, _ = env.reset(seed=int(seed))
+    guide.reset()
+    done = False
+    info: dict[str, Any] = {}
+    while not done:
+        # The law is called every decision, whoever flies, so that its heave memory follows.
+        label = guide.action(env.raw_state()).astype(np.float32)
+        action = label if act is None else np.asarray(act(obs), np.float32).reshape(3)
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        model.replay_buffer.add(
+            obs[None],
+            next_obs[None],
+            action[None],
+            np.array([reward], np.float32),
+            np.array([done]),
+            [{"TimeLimit.truncated": truncated and not terminated}],
+        )
+        observations.append(obs)
+        labels.append(label)
+        obs = next_obs
+    return str(info.get("outcome", ""))
+
+
+def _summary(outcomes: dict[str, int], episodes: int, transitions: int) -> dict[str, Any]:
+    return {
+        "episodes": episodes,
+        "transitions": transitions,
+        "outcomes": outcomes,
+        "success_rate": outcomes.get("gate", 0) / episodes if episodes else 0.0,
+    }
+
+
 def collect_demonstrations(
     model: Any, env: RendezvousEnv, seeds: Sequence[int]
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], dict[str, Any]]:
     """Fly one episode per reset seed in ``seeds`` with :class:`ReferenceGuidance` at full
-    turbulence and add every
-    transition to ``model.replay_buffer`` (SB3 layout: truncations flagged so the target still
-    bootstraps). Returns the observations (M, 12), actions (M, 3) and a summary."""
+    turbulence and add every transition to ``model.replay_buffer``. Returns the observations
+    (M, 15), actions (M, 3) and a summary."""
     guide = ReferenceGuidance(env.params.action.as_tuple(), 1.0 / env.params.decision_rate_hz)
     observations: list[npt.NDArray[np.float32]] = []
     actions: list[npt.NDArray[np.float32]] = []
     outcomes: dict[str, int] = {}
-    episodes = len(seeds)
     for seed in seeds:
-        obs, _ = env.reset(seed=int(seed))
-        guide.reset()
-        done = False
-        info: dict[str, Any] = {}
-        while not done:
-            action = guide.action(env.raw_state()).astype(np.float32)
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-            model.replay_buffer.add(
-                obs[None],
-                next_obs[None],
-                action[None],
-                np.array([reward], np.float32),
-                np.array([done]),
-                [{"TimeLimit.truncated": truncated and not terminated}],
-            )
-            observations.append(obs)
-            actions.append(action)
-            obs = next_obs
-        outcome = str(info.get("outcome", ""))
+        outcome = _fly_labelled(model, env, seed, guide, None, observations, actions)
         outcomes[outcome] = outcomes.get(outcome, 0) + 1
-    summary = {
-        "episodes": episodes,
-        "transitions": len(actions),
-        "outcomes": outcomes,
-        "success_rate": outcomes.get("gate", 0) / episodes if episodes else 0.0,
-    }
-    return np.asarray(observations), np.asarray(actions), summary
+    return (
+        np.asarray(observations),
+        np.asarray(actions),
+        _summary(outcomes, len(seeds), len(actions)),
+    )
+
+
+def dagger(
+    model: Any,
+    env: RendezvousEnv,
+    seeds_per_round: Sequence[Sequence[int]],
+    observations: npt.NDArray[np.float32],
+    actions: npt.NDArray[np.float32],
+    steps: int,
+    seed: int,
+    batch_size: int,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], list[dict[str, Any]]]:
+    """DAgger (Ross, Gordon and Bagnell, "A reduction of imitation learning and structured
+    prediction to no-regret online learning", AISTATS 2011) after behaviour cloning.
+
+    Why: a clone trained on the law's own states only drifts, once its small errors add up,
+    into states the law never visits (closure speeds above the law's 4 m/s cap), where it has
+    no data and flies on into a gate miss: with 12,000 cloning steps the clone reached the gate
+    in 0 of 30 validation episodes although the law reaches it in 99 of 100. Each round flies
+    the clone (deterministic action) on its seeds, labels every visited state with the law's
+    action, adds the flown transitions to the replay buffer, and re-fits the actor on all labels
+    so far with ``steps`` cloning steps. The law's action is a function of the observation (its
+    heave term uses the previous relative velocity, which the observation carries), so the
+    labels are consistent. Returns the aggregated observations (M, 15), labels (M, 3) and one
+    summary per round (the clone's outcomes on that round's episodes, before the re-fit)."""
+    guide = ReferenceGuidance(env.params.action.as_tuple(), 1.0 / env.params.decision_rate_hz)
+    obs_all: list[npt.NDArray[np.float32]] = list(observations)
+    act_all: list[npt.NDArray[np.float32]] = list(actions)
+    rounds: list[dict[str, Any]] = []
+
+    def clone_action(obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+        return np.asarray(model.predict(obs, deterministic=True)[0], np.float32)
+
+    for k, seeds in enumerate(seeds_per_round):
+        outcomes: dict[str, int] = {}
+        before = len(act_all)
+        for episode_seed in seeds:
+            outcome = _fly_labelled(model, env, episode_seed, guide, clone_action, obs_all, act_all)
+            outcomes[outcome] = outcomes.get(outcome, 0) + 1
+        summary = _summary(outcomes, len(seeds), len(act_all) - before)
+        summary["behaviour_cloning_loss"] = behaviour_clone(
+            model, np.asarray(obs_all), np.asarray(act_all), steps, seed + 1 + k, batch_size
+        )
+        rounds.append(summary)
+    return np.asarray(obs_all), np.asarray(act_all), rounds
 
 
 def behaviour_clone(

@@ -9,15 +9,19 @@ The drogue is the full hose (``DrogueModelKind.HOSE``) or the training surrogate
 
 Spaces:
 
-* observation: Box(-clip, clip, (12,), float32) = [dx, dy, dz, du, dv, dw, phi, theta, psi]
-  normalised by :class:`~refuel_sac_node.config.ObservationScales` (see
-  :mod:`refuel_sac_node.geometry` for frames), then the previous normalised action (3,)
-  (:data:`~refuel_sac_node.geometry.OBS_DIM`: it makes the smoothness reward Markov);
+* observation: Box(-clip, clip, (15,), float32) = [dx, dy, dz, du, dv, dw, phi, theta, psi]
+  relative to the low-passed drogue (:mod:`refuel_sac_node.target_filter`, updated at each
+  decision; the gate, the corridor and the envelope use the true drogue), normalised by :class:`~refuel_sac_node.config.ObservationScales` (see
+  :mod:`refuel_sac_node.geometry` for frames), then the previous normalised action (3,) and
+  the normalised (du, dv, dw) of the previous decision (3,)
+  (:data:`~refuel_sac_node.geometry.OBS_DIM`: the smoothness reward and the heave);
 * action: Box(-1, 1, (3,), float32), scaled by :class:`~refuel_sac_node.config.ActionScales` to
   [psi_dot_cmd rad/s, theta_dot_cmd rad/s, a_cmd m/s^2].
 
 Episodes start in the observation area (``StartParams``: 50 m behind, 10 m below the drogue,
-uniform jitter of position, speed and heading) with a fresh turbulence seed drawn from the
+uniform jitter of position, speed and heading), holding station with the tanker by default
+(``StartParams.formation``, the mission's start; v4 started trimmed in the local air and drifted
+with the start gust, up to 9 m/s sideways) with a fresh turbulence seed drawn from the
 episode's seed (and, for a training curriculum, ``reset(options={"turbulence_scale": f})``
 scales every Dryden sigma by f in [0, 1]; evaluation always flies f = 1), and end with success
 at the docking gate, with R_safe on a breach of the collision envelope (checked every tick), a
@@ -62,6 +66,7 @@ from refuel_sac_node.geometry import (
 )
 from refuel_sac_node.guidance_tracker import GuidanceCommand, GuidanceTracker
 from refuel_sac_node.reward import RewardTerms, reward_terms
+from refuel_sac_node.target_filter import DrogueTargetFilter
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -117,7 +122,10 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         self._drogue: DrogueModel | None = None
         self._receiver: AircraftState | None = None
         self._drogue_state: DrogueState | None = None
+        self._target = DrogueTargetFilter(p.target_filter_time_constant_s)
+        self._target_state: DrogueState | None = None
         self._prev_action = np.zeros(3)
+        self._prev_velocity: FloatArray | None = None
         self._decisions = 0
         self.last_command = GuidanceCommand(0.0, 0.0, 0.0)
         self.turbulence_seed = 0
@@ -142,13 +150,29 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
             raise RuntimeError("call reset() first")
         return self._drogue_state
 
+    @property
+    def target_state(self) -> DrogueState:
+        """The low-passed drogue the policy observes (after reset)."""
+        if self._target_state is None:
+            raise RuntimeError("call reset() first")
+        return self._target_state
+
     def raw_state(self) -> FloatArray:
-        """The unnormalised state (9,) (geometry.relative_state)."""
+        """The unnormalised observed state (9,): relative to the low-passed drogue target
+        (geometry.relative_state; what the policy and the reference law see)."""
+        return relative_state(self.receiver_state, self.target_state, self.tanker.track_rad)
+
+    def true_state(self) -> FloatArray:
+        """The unnormalised state (9,) relative to the true drogue (gate and corridor)."""
         return relative_state(self.receiver_state, self.drogue_state, self.tanker.track_rad)
 
     def _obs(self) -> npt.NDArray[np.float32]:
         return policy_input(
-            self.raw_state(), self._prev_action, self._scales, self.params.observation.clip
+            self.raw_state(),
+            self._prev_action,
+            self._prev_velocity,
+            self._scales,
+            self.params.observation.clip,
         )
 
     # ------------------------------------------------------------------ gym API
@@ -209,6 +233,7 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
             pos_ned_m=(float(probe[0]), float(probe[1]), float(probe[2])),
             airspeed_mps=float(airspeed),
             heading_rad=heading,
+            formation=st.formation,
         )
         self.plant = JSBSimPlant(RECEIVER, self._plant_params(ic_probe), field)
         theta = self.plant.trim.theta_rad
@@ -217,11 +242,14 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
             pos_ned_m=(float(cg[0]), float(cg[1]), float(cg[2])),
             airspeed_mps=float(airspeed),
             heading_rad=heading,
+            formation=st.formation,
         )
         self._receiver = self.plant.reset(ic, t0)
         self._drogue_state = drogue
+        self._target_state = self._target.reset(drogue)
         self.tracker.reset(self._receiver, self.tanker.track_rad)
         self._prev_action = np.zeros(3)
+        self._prev_velocity = None
         self._decisions = 0
         self.last_command = GuidanceCommand(0.0, 0.0, 0.0)
         return self._obs(), {
@@ -242,7 +270,7 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         )
         if env.outcome is not Outcome.RUNNING:
             return env.outcome
-        state = self.raw_state()
+        state = self.true_state()
         gate = gate_status(state, self.params.gate)
         if gate is not Outcome.RUNNING:
             return gate
@@ -264,7 +292,8 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         self.last_command = cmd
         outcome = Outcome.RUNNING
         saturated_ticks = 0
-        previous_rel_pos = self.raw_state()[:3]
+        previous_state = self.raw_state()
+        previous_rel_pos = previous_state[:3]
         for _ in range(self.params.ticks_per_decision):
             out = self.tracker.step(cmd, self._receiver)
             saturated_ticks += int(out.saturated)
@@ -274,6 +303,8 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
             if outcome is not Outcome.RUNNING:
                 break
         self._decisions += 1
+        if outcome is not Outcome.NUMERICAL:
+            self._target_state = self._target.update(self.drogue_state)
         truncated = outcome is Outcome.RUNNING and self._decisions >= self.params.max_decisions
         if outcome is Outcome.NUMERICAL:
             state = np.zeros(STATE_DIM)
@@ -281,7 +312,9 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
             obs = np.zeros(OBS_DIM, dtype=np.float32)
         else:
             state = self.raw_state()
-            obs = policy_input(state, a, self._scales, self.params.observation.clip)
+            obs = policy_input(
+                state, a, previous_state[3:6], self._scales, self.params.observation.clip
+            )
         terms: RewardTerms = reward_terms(
             state[:3],
             previous_rel_pos,
@@ -292,6 +325,7 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
             self.params.reward,
         )
         self._prev_action = a
+        self._prev_velocity = previous_state[3:6]
         terminated = outcome is not Outcome.RUNNING
         final = Outcome.TIMEOUT if truncated else outcome
         info: dict[str, Any] = {

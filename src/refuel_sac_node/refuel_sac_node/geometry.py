@@ -30,11 +30,18 @@ FloatArray = npt.NDArray[np.float64]
 STATE_DIM = 9
 #: Length of the action vector [psi_dot_cmd, theta_dot_cmd, a_cmd] (paper §3.1).
 ACTION_DIM = 3
-#: Length of the policy's observation: the normalised state (9) and the previous normalised
-#: action (3). The previous action makes the observation Markov for the reward, whose
-#: smoothness term -c4 ||A_t - A_{t-1}|| (paper §3.2) depends on it; without it the critic
-#: cannot tell two equal states with different last actions apart (environment v4).
-OBS_DIM = STATE_DIM + ACTION_DIM
+#: Length of the relative velocity (du, dv, dw) inside the state.
+VELOCITY_DIM = 3
+#: Length of the policy's observation: the normalised state (9), the previous normalised
+#: action (3) and the normalised relative velocity at the previous decision (3).
+#: The previous action makes the observation Markov for the reward, whose smoothness term
+#: -c4 ||A_t - A_{t-1}|| (paper §3.2) depends on it; without it the critic cannot tell two
+#: equal states with different last actions apart (environment v4). The previous velocity
+#: gives the relative acceleration (the gust-driven heave), which the vertical loop needs for
+#: damping: the reference law without its heave term reaches the gate in 20 of 40 episodes
+#: instead of 39 of 40, and a policy cloned from it cannot reproduce that term without the
+#: previous velocity (environment v5).
+OBS_DIM = STATE_DIM + ACTION_DIM + VELOCITY_DIM
 
 
 class Outcome(enum.Enum):
@@ -90,12 +97,27 @@ def normalise_state(
 
 
 def policy_input(
-    state: FloatArray, previous_action: npt.ArrayLike, scales: tuple[float, ...], clip: float
+    state: FloatArray,
+    previous_action: npt.ArrayLike,
+    previous_velocity_mps: npt.ArrayLike | None,
+    scales: tuple[float, ...],
+    clip: float,
 ) -> npt.NDArray[np.float32]:
-    """The policy's input (12,) float32: the raw state (9,) normalised by ``scales`` and clipped
-    to +/- ``clip``, then the previous normalised action (3,) clipped to [-1, 1]."""
+    """The policy's input (15,) float32: the raw state (9,) normalised by ``scales`` (9,) and
+    clipped to +/- ``clip``, the previous normalised action (3,) clipped to [-1, 1], and the
+    relative velocity (du, dv, dw) [m/s] of the previous decision (3,) normalised by the
+    velocity scales and clipped (None: the current one, as at an episode's first decision)."""
+    s = np.asarray(state, dtype=np.float64).reshape(STATE_DIM)
     prev = np.clip(np.asarray(previous_action, dtype=np.float64).reshape(ACTION_DIM), -1.0, 1.0)
-    return np.concatenate([normalise_state(state, scales, clip), prev.astype(np.float32)])
+    vel = (
+        s[3:6]
+        if previous_velocity_mps is None
+        else np.asarray(previous_velocity_mps, dtype=np.float64).reshape(VELOCITY_DIM)
+    )
+    vel_scaled = np.clip(vel / np.asarray(scales[3:6], dtype=np.float64), -clip, clip)
+    return np.concatenate(
+        [normalise_state(s, scales, clip), prev.astype(np.float32), vel_scaled.astype(np.float32)]
+    )
 
 
 def observation(
@@ -104,10 +126,15 @@ def observation(
     track_rad: float,
     scales: ObservationScales,
     previous_action: npt.ArrayLike = (0.0, 0.0, 0.0),
+    previous_velocity_mps: npt.ArrayLike | None = None,
 ) -> npt.NDArray[np.float32]:
-    """The policy's input (12,) float32 (:func:`policy_input` of :func:`relative_state`)."""
+    """The policy's input (15,) float32 (:func:`policy_input` of :func:`relative_state`)."""
     return policy_input(
-        relative_state(receiver, drogue, track_rad), previous_action, scales.as_tuple(), scales.clip
+        relative_state(receiver, drogue, track_rad),
+        previous_action,
+        previous_velocity_mps,
+        scales.as_tuple(),
+        scales.clip,
     )
 
 

@@ -2,8 +2,8 @@
 
 File format (written by :func:`export_sb3_actor`): ``NAME.npz`` holds the actor's layers
 ``w0, b0, w1, b1, ..., mu_w, mu_b`` (weights as (out, in), float64; the first layer reads the
-12-wide observation of :func:`~refuel_sac_node.geometry.policy_input`: the normalised state and
-the previous normalised action) and ``obs_scales`` (9,);
+15-wide observation of :func:`~refuel_sac_node.geometry.policy_input`: the normalised state, the
+previous normalised action and the previous relative velocity) and ``obs_scales`` (9,);
 ``NAME.json`` beside it holds the metadata: algorithm, training seed, episodes, timesteps,
 environment version, hidden activation, observation clip, action scales, validation figures.
 
@@ -34,6 +34,7 @@ from refuel_core.tanker import TankerTrack
 from refuel_sac_node.config import ENV_VERSION, EnvParams
 from refuel_sac_node.geometry import ACTION_DIM, OBS_DIM, STATE_DIM, policy_input, relative_state
 from refuel_sac_node.guidance_tracker import GuidanceCommand, GuidanceTracker
+from refuel_sac_node.target_filter import DrogueTargetFilter
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -59,7 +60,7 @@ class PolicyResult:
 @dataclass(frozen=True)
 class SacPolicy:
     """Deterministic SAC actor as plain arrays: ``layers`` [(W (out, in), b (out,))] with ReLU,
-    then ``mu`` (W, b) and tanh; the input is the observation (12,) of
+    then ``mu`` (W, b) and tanh; the input is the observation (15,) of
     :func:`~refuel_sac_node.geometry.policy_input`. ``obs_scales`` (9,), ``obs_clip`` as in the
     environment."""
 
@@ -90,7 +91,7 @@ class SacPolicy:
 
     # ------------------------------------------------------------------ inference
     def forward(self, obs: npt.ArrayLike) -> FloatArray:
-        """tanh(mu(ReLU layers(obs))) for an observation (12,) or a batch (N, 12)."""
+        """tanh(mu(ReLU layers(obs))) for an observation (15,) or a batch (N, 15)."""
         h = np.asarray(obs, dtype=np.float64)
         for w, b in self.layers:
             h = np.maximum(h @ w.T + b, 0.0)
@@ -98,7 +99,7 @@ class SacPolicy:
         return np.tanh(h @ w.T + b)
 
     def act(self, obs: npt.ArrayLike) -> PolicyResult:
-        """Deterministic action for one observation (12,); non-finite input or output
+        """Deterministic action for one observation (15,); non-finite input or output
         gives a status and a zero action, never NaN."""
         x = np.asarray(obs, dtype=np.float64)
         if x.shape != (OBS_DIM,) or not np.isfinite(x).all():
@@ -114,12 +115,28 @@ class SacPolicy:
         drogue: DrogueState,
         track_rad: float,
         previous_action: npt.ArrayLike = (0.0, 0.0, 0.0),
+        previous_velocity_mps: npt.ArrayLike | None = None,
     ) -> npt.NDArray[np.float32]:
-        """The observation (12,) with this policy's own scales (as it was trained);
-        ``previous_action`` (3,) is the last normalised action in [-1, 1]."""
+        """The observation (15,) with this policy's own scales (as it was trained);
+        ``previous_action`` (3,) is the last normalised action in [-1, 1],
+        ``previous_velocity_mps`` (3,) the relative velocity of the last decision (None: the
+        current one)."""
+        return self.observe_state(
+            relative_state(receiver, drogue, track_rad), previous_action, previous_velocity_mps
+        )
+
+    def observe_state(
+        self,
+        state: FloatArray,
+        previous_action: npt.ArrayLike,
+        previous_velocity_mps: npt.ArrayLike | None,
+    ) -> npt.NDArray[np.float32]:
+        """The observation (15,) of a raw state (9,) (:func:`policy_input`, this policy's
+        scales)."""
         return policy_input(
-            relative_state(receiver, drogue, track_rad),
+            state,
             previous_action,
+            previous_velocity_mps,
             tuple(self.obs_scales),
             self.obs_clip,
         )
@@ -199,6 +216,7 @@ def export_sb3_actor(model: Any, params: EnvParams, metadata: dict[str, Any]) ->
         "action_scales": list(params.action.as_tuple()),
         "decision_rate_hz": params.decision_rate_hz,
         "tracker_rate_hz": params.tracker_rate_hz,
+        "target_filter_time_constant_s": params.target_filter_time_constant_s,
     }
     meta.update(metadata)
     return SacPolicy(
@@ -215,9 +233,12 @@ class SacRendezvousController:
 
     ``step`` runs at the tracker rate (``params.tracker_rate_hz``, one call per control period);
     every ``params.ticks_per_decision``-th call (the first included) it asks the policy for a
-    new guidance command, which the tracker follows until the next decision. Non-finite inputs
-    or a failed inference give INVALID_INPUT/INVALID_OUTPUT with the last good command held
-    (never a NaN), counted in ``rejected_inputs`` / ``rejected_outputs``.
+    new guidance command, which the tracker follows until the next decision. The policy
+    observes the drogue through :class:`~refuel_sac_node.target_filter.DrogueTargetFilter`,
+    updated at each decision with the time constant the policy was trained with (its metadata's
+    ``target_filter_time_constant_s``; 0, the raw drogue, for policies that predate it).
+    Non-finite inputs or a failed inference give INVALID_INPUT/INVALID_OUTPUT with the last
+    good command held (never a NaN), counted in ``rejected_inputs`` / ``rejected_outputs``.
     """
 
     name = "sac"
@@ -237,6 +258,10 @@ class SacRendezvousController:
         self._last_good = ActuatorCommand(0.0, 0.0, 0.0, 0.0)
         self.guidance = GuidanceCommand(0.0, 0.0, 0.0)
         self._previous_action = np.zeros(ACTION_DIM)
+        self._previous_velocity: FloatArray | None = None
+        self.target = DrogueTargetFilter(
+            float(policy.metadata.get("target_filter_time_constant_s", 0.0))
+        )
         self.rejected_inputs = 0
         self.rejected_outputs = 0
 
@@ -250,6 +275,9 @@ class SacRendezvousController:
         self._tick = 0
         self.guidance = GuidanceCommand(0.0, 0.0, 0.0)
         self._previous_action = np.zeros(ACTION_DIM)
+        self._previous_velocity = None
+        if drogue.is_finite():
+            self.target.reset(drogue)
         if receiver.is_finite():
             self.tracker.reset(receiver, self.tanker.track_rad)
             self._last_good = ActuatorCommand(
@@ -266,9 +294,8 @@ class SacRendezvousController:
                 detail="non-finite receiver or drogue state",
             )
         if self._tick % self.params.ticks_per_decision == 0:
-            obs = self.policy.observe(
-                receiver, drogue, self.tanker.track_rad, self._previous_action
-            )
+            state = relative_state(receiver, self.target.update(drogue), self.tanker.track_rad)
+            obs = self.policy.observe_state(state, self._previous_action, self._previous_velocity)
             result = self.policy.act(obs)
             if result.status is not PolicyStatus.OK:
                 self.rejected_outputs += 1
@@ -282,6 +309,7 @@ class SacRendezvousController:
                     self._last_good, status, detail=f"policy {result.status.value}"
                 )
             self._previous_action = result.action
+            self._previous_velocity = state[3:6]
             a = result.action * self._action_scales
             self.guidance = GuidanceCommand(float(a[0]), float(a[1]), float(a[2]))
         self._tick += 1

@@ -7,15 +7,18 @@ seed the replay buffer and initialise the actor by behaviour cloning
 demonstrations for deep RL on robotics problems with sparse rewards", 2017; Nair et al.,
 "Overcoming exploration in RL with demonstrations", ICRA 2018).
 
-The law works on the raw relative state (9,) of :func:`refuel_sac_node.geometry.relative_state`
-(probe minus drogue in the tanker frame, X fwd, Y left, Z up):
+The law works on the observed relative state (9,) of
+:func:`refuel_sac_node.geometry.relative_state` (probe minus the low-passed drogue target of
+:mod:`refuel_sac_node.target_filter`, in the tanker frame, X fwd, Y left, Z up):
 
 * lateral: a desired lateral closing speed v_y* = sat(-k_y dy) and a turn-rate command
   psi_dot = k_v (dv - v_y*) / V. Heading to the right of track (psi > 0) drives the probe to
   -Y at V psi, so d(dv)/dt = -V psi_dot: this closes a first-order loop on dv with bandwidth
   k_v, and the wake's outward cross-flow (a lateral instability of about 0.25 1/s below the
   vortex pair) is rejected through the measured dv;
-* vertical: a desired climb rate v_z* = sat(-k_z dz) and a pitch-rate command
+* vertical: a desired climb rate v_z* = sat(-k_z (dz + h_b)), with h_b the stand-off below
+  the drogue (``approach_below_m``: the paper's approach from below, with margin under the
+  corridor ceiling; the gate accepts |dz| <= 2 m), and a pitch-rate command
   theta_dot = k_w (v_z* - dw) - k_d d(dw)/dt: an integral-like loop on the climb rate (the
   flight path follows pitch) with a rate term that damps the gust-driven heave; d(dw)/dt is the
   difference of dw between two decisions (the law keeps the last dw);
@@ -24,8 +27,11 @@ The law works on the raw relative state (9,) of :func:`refuel_sac_node.geometry.
   probe is outside ``align_tol_m`` laterally or vertically (wait for alignment rather than
   miss the gate); a = k_u (u* - du).
 
-The gains were chosen by hand on training-seed episodes (never on validation or evaluation
-seeds) for the default environment; they are our choice, not the paper's.
+The lateral and along-track gains were chosen by hand, the vertical ones (k_z, its limit, k_w,
+k_d, h_b) by a random search of 50 draws over 30 episodes (reset seeds 300,000,000 + j, disjoint
+from the training, demonstration, validation and evaluation seeds), confirmed on 60 more
+(300,000,100 + j): 59/60 at the gate with the full hose, against 52/60 for the hand-set v4
+gains. They are our choice, not the paper's.
 """
 
 from __future__ import annotations
@@ -49,10 +55,11 @@ class ReferenceGuidanceGains:
     lateral_gain_per_s: float = 0.25  # k_y: desired lateral speed per metre of dy [1/s]
     lateral_speed_max_mps: float = 2.0  # |v_y*| limit [m/s]
     lateral_velocity_gain_per_s: float = 0.6  # k_v: bandwidth of the dv loop [1/s]
-    vertical_gain_per_s: float = 0.25  # k_z: desired climb rate per metre of dz [1/s]
-    vertical_speed_max_mps: float = 1.5  # |v_z*| limit [m/s]
-    climb_rate_gain_radpm: float = 0.006  # k_w: pitch rate per m/s of climb-rate error [rad/m]
-    climb_accel_gain_rad_s_pm: float = 0.008  # k_d: pitch rate per m/s^2 of heave [rad s/m]
+    vertical_gain_per_s: float = 0.15  # k_z: desired climb rate per metre of dz [1/s]
+    vertical_speed_max_mps: float = 2.5  # |v_z*| limit [m/s]
+    climb_rate_gain_radpm: float = 0.0093  # k_w: pitch rate per m/s of climb-rate error [rad/m]
+    climb_accel_gain_rad_s_pm: float = 0.0076  # k_d: pitch rate per m/s^2 of heave [rad s/m]
+    approach_below_m: float = 0.75  # h_b: stand-off below the drogue [m]
     closure_gain_per_s: float = 0.12  # k_x: closure speed per metre of range [1/s]
     closure_min_mps: float = 1.0  # closure speed floor far out [m/s]
     closure_max_mps: float = 4.0  # closure speed cap [m/s]
@@ -106,7 +113,9 @@ class ReferenceGuidance:
         psi_dot = g.lateral_velocity_gain_per_s * (dv - vy_star) / g.airspeed_mps
         vz_star = float(
             np.clip(
-                -g.vertical_gain_per_s * dz, -g.vertical_speed_max_mps, g.vertical_speed_max_mps
+                -g.vertical_gain_per_s * (dz + g.approach_below_m),
+                -g.vertical_speed_max_mps,
+                g.vertical_speed_max_mps,
             )
         )
         theta_dot = g.climb_rate_gain_radpm * (vz_star - dw) - g.climb_accel_gain_rad_s_pm * heave

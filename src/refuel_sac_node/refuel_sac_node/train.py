@@ -43,9 +43,12 @@ from refuel_sac_node.demonstrations import (
     DEFAULT_ANCHOR_WEIGHT,
     DEFAULT_BC_STEPS,
     DEFAULT_CRITIC_WARMUP_STEPS,
+    DEFAULT_DAGGER_BC_STEPS,
+    DEFAULT_DAGGER_EPISODES,
     DemonstrationAnchor,
     behaviour_clone,
     collect_demonstrations,
+    dagger,
     warm_up_critic,
 )
 from refuel_sac_node.drogue_models import DrogueModelKind
@@ -179,6 +182,9 @@ class TrainConfig:
     demonstration_episodes: int = 0
     behaviour_cloning_steps: int = DEFAULT_BC_STEPS
     critic_warmup_steps: int = DEFAULT_CRITIC_WARMUP_STEPS
+    dagger_rounds: int = 0
+    dagger_episodes: int = DEFAULT_DAGGER_EPISODES
+    dagger_bc_steps: int = DEFAULT_DAGGER_BC_STEPS
     initial_entropy_coef: float = 1.0
     anchor_weight: float = DEFAULT_ANCHOR_WEIGHT
     anchor_freeze_steps: int = DEFAULT_ANCHOR_FREEZE_STEPS
@@ -206,6 +212,18 @@ class TrainConfig:
             )
         if self.behaviour_cloning_steps < 0 or self.critic_warmup_steps < 0:
             raise ValueError("behaviour_cloning_steps and critic_warmup_steps must be >= 0")
+        if self.dagger_rounds < 0 or self.dagger_episodes < 1 or self.dagger_bc_steps < 0:
+            raise ValueError(
+                "dagger_rounds and dagger_bc_steps must be >= 0 and dagger_episodes >= 1"
+            )
+        if self.dagger_rounds > 0 and self.demonstration_episodes == 0:
+            raise ValueError("dagger_rounds needs demonstration_episodes > 0 (a clone to fly)")
+        labelled = self.demonstration_episodes + self.dagger_rounds * self.dagger_episodes
+        if labelled >= EPISODE_SEED_STRIDE:
+            raise ValueError(
+                f"demonstration_episodes + dagger_rounds * dagger_episodes must be below "
+                f"{EPISODE_SEED_STRIDE}, got {labelled}"
+            )
         if not (math.isfinite(self.anchor_weight) and self.anchor_weight >= 0.0):
             raise ValueError(f"anchor_weight must be >= 0, got {self.anchor_weight}")
         if self.anchor_freeze_steps < 0 or self.anchor_decay_steps < 1:
@@ -429,6 +447,39 @@ def train(config: TrainConfig) -> dict[str, Any]:
     def wall() -> float:
         return wall_offset + time.perf_counter() - t_start
 
+    def record_validation(policy_model: Any, done_eps: int) -> dict[str, float]:
+        """Validate, log the row, keep the best model (success minus collisions, then return)."""
+        v = validate(policy_model, val_env, config.validation_episodes)
+        _append_csv(
+            validation_csv,
+            VALIDATION_FIELDS,
+            {
+                "episode": done_eps,
+                "success_rate": v["success_rate"],
+                "mean_return": f"{v['mean_return']:.3f}",
+                "collisions": int(v["collisions"]),
+                "wall_s": f"{wall():.1f}",
+            },
+        )
+        key = (v["success_rate"] - v["collisions"], v["mean_return"])
+        if key > state.best:
+            state.best = key
+            policy_model.save(str(out / "best_model.zip"))
+            (out / "best_model.json").write_text(
+                json.dumps(
+                    {
+                        "episode": done_eps,
+                        "validation": v,
+                        "seed": config.seed,
+                        "algorithm": config.algorithm.value,
+                        "env_version": ENV_VERSION,
+                    },
+                    indent=2,
+                ),
+                encoding="utf-8",
+            )
+        return v
+
     demonstrations: dict[str, Any] = {}
     if start_episode == 0 and config.demonstration_episodes > 0:
         demo_seeds = [
@@ -438,6 +489,25 @@ def train(config: TrainConfig) -> dict[str, Any]:
         demonstrations["behaviour_cloning_loss"] = behaviour_clone(
             model, demo_obs, demo_act, config.behaviour_cloning_steps, config.seed, BATCH_SIZE
         )
+        if config.dagger_rounds > 0:
+            first = config.demonstration_episodes
+            dagger_seeds = [
+                [
+                    demonstration_seed(config.seed, first + r * config.dagger_episodes + k)
+                    for k in range(config.dagger_episodes)
+                ]
+                for r in range(config.dagger_rounds)
+            ]
+            demo_obs, demo_act, demonstrations["dagger_rounds"] = dagger(
+                model,
+                val_env,
+                dagger_seeds,
+                demo_obs,
+                demo_act,
+                config.dagger_bc_steps,
+                config.seed,
+                BATCH_SIZE,
+            )
         warm_up_critic(model, config.critic_warmup_steps, BATCH_SIZE)
         if config.anchor_weight > 0.0 or config.anchor_freeze_steps > 0:
             DemonstrationAnchor(
@@ -454,6 +524,9 @@ def train(config: TrainConfig) -> dict[str, Any]:
         (out / "demonstrations.json").write_text(
             json.dumps(demonstrations, indent=2), encoding="utf-8"
         )
+        # The pre-trained policy is validated as episode 0: what the clone does before any
+        # online update, and a candidate best model in its own right.
+        record_validation(model, 0)
 
     class EpisodeLog(BaseCallback):  # type: ignore[misc]
         def _on_step(self) -> bool:
@@ -480,36 +553,8 @@ def train(config: TrainConfig) -> dict[str, Any]:
                 bar.update(1)
                 done_eps = state.episode
                 if done_eps % config.validate_every == 0 or done_eps == config.episodes:
-                    v = validate(self.model, val_env, config.validation_episodes)
-                    _append_csv(
-                        validation_csv,
-                        VALIDATION_FIELDS,
-                        {
-                            "episode": done_eps,
-                            "success_rate": v["success_rate"],
-                            "mean_return": f"{v['mean_return']:.3f}",
-                            "collisions": int(v["collisions"]),
-                            "wall_s": f"{wall():.1f}",
-                        },
-                    )
+                    v = record_validation(self.model, done_eps)
                     bar.set_postfix(val_success=f"{v['success_rate']:.2f}")
-                    key = (v["success_rate"] - v["collisions"], v["mean_return"])
-                    if key > state.best:
-                        state.best = key
-                        self.model.save(str(out / "best_model.zip"))
-                        (out / "best_model.json").write_text(
-                            json.dumps(
-                                {
-                                    "episode": done_eps,
-                                    "validation": v,
-                                    "seed": config.seed,
-                                    "algorithm": config.algorithm.value,
-                                    "env_version": ENV_VERSION,
-                                },
-                                indent=2,
-                            ),
-                            encoding="utf-8",
-                        )
                 if done_eps % config.checkpoint_every == 0 or done_eps == config.episodes:
                     self.model.save(str(checkpoint))
                     self.model.save_replay_buffer(str(buffer_path))  # type: ignore[attr-defined]
@@ -562,6 +607,8 @@ def train(config: TrainConfig) -> dict[str, Any]:
         "drogue": config.drogue.value,
         "turbulence_curriculum": dataclasses.asdict(config.curriculum),
         "demonstration_episodes": config.demonstration_episodes,
+        "dagger_rounds": config.dagger_rounds,
+        "dagger_episodes": config.dagger_episodes,
         "initial_entropy_coef": config.initial_entropy_coef,
         "demonstration_anchor": {
             "weight": config.anchor_weight,
@@ -650,6 +697,15 @@ def parse_args(argv: Sequence[str] | None = None) -> TrainConfig:
     ap.add_argument("--anchor-decay-steps", type=int, default=DEFAULT_ANCHOR_DECAY_STEPS)
     ap.add_argument("--critic-warmup-steps", type=int, default=DEFAULT_CRITIC_WARMUP_STEPS)
     ap.add_argument(
+        "--dagger-rounds",
+        type=int,
+        default=0,
+        help="after cloning, fly the clone ROUNDS times on --dagger-episodes new seeds, label "
+        "its states with the reference law and re-fit (DAgger; needs --demonstrations)",
+    )
+    ap.add_argument("--dagger-episodes", type=int, default=DEFAULT_DAGGER_EPISODES)
+    ap.add_argument("--dagger-bc-steps", type=int, default=DEFAULT_DAGGER_BC_STEPS)
+    ap.add_argument(
         "--initial-entropy-coef",
         type=float,
         default=1.0,
@@ -680,6 +736,9 @@ def parse_args(argv: Sequence[str] | None = None) -> TrainConfig:
         demonstration_episodes=a.demonstrations,
         behaviour_cloning_steps=a.bc_steps,
         critic_warmup_steps=a.critic_warmup_steps,
+        dagger_rounds=a.dagger_rounds,
+        dagger_episodes=a.dagger_episodes,
+        dagger_bc_steps=a.dagger_bc_steps,
         initial_entropy_coef=a.initial_entropy_coef,
         anchor_weight=a.anchor_weight,
         anchor_freeze_steps=a.anchor_freeze_steps,
