@@ -1,9 +1,12 @@
 """Held-out evaluation of a SAC policy file on the full hose-drogue.
 
     python -m refuel_sac_node.evaluate --seeds 100 --policy PATH --out DIR [--drogue hose]
+        [--selection]
 
 Flies ``--seeds`` episodes with reset seeds ``EVALUATION_SEED_BASE + j`` (disjoint from the
-training and validation seeds, see :mod:`refuel_sac_node.train`) through the same
+training and validation seeds, see :mod:`refuel_sac_node.train`; with ``--selection`` the
+model-selection seeds ``SELECTION_SEED_BASE + j`` instead, for choosing among checkpoints
+without touching the held-out set) through the same
 :class:`~refuel_sac_node.policy.SacRendezvousController` the node uses (NumPy policy +
 guidance tracker, decision schedule), on the JSBSim plant with the full lumped-mass hose.
 
@@ -34,7 +37,7 @@ from refuel_sac_node.drogue_models import DrogueModelKind
 from refuel_sac_node.env import RendezvousEnv
 from refuel_sac_node.geometry import Outcome, envelope_check
 from refuel_sac_node.policy import SHIPPED_POLICY_PATH, SacPolicy, SacRendezvousController
-from refuel_sac_node.train import EVALUATION_SEED_BASE
+from refuel_sac_node.train import EVALUATION_SEED_BASE, SELECTION_SEED_BASE
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -208,8 +211,10 @@ def evaluate(
     drogue: DrogueModelKind = DrogueModelKind.HOSE,
     params: EnvParams | None = None,
     progress: bool = True,
+    seed_base: int = EVALUATION_SEED_BASE,
 ) -> dict[str, Any]:
-    """Run the evaluation and write the files (module docstring); returns the summary."""
+    """Run the evaluation on reset seeds ``seed_base + j`` and write the files (module
+    docstring); returns the summary."""
     from tqdm import tqdm
 
     params = params if params is not None else EnvParams()
@@ -220,13 +225,13 @@ def evaluate(
     with RendezvousEnv(params, drogue_kind=drogue) as env:
         controller = SacRendezvousController(policy, params, env.tanker)
         for j in tqdm(range(n_seeds), desc="evaluate", unit="ep", disable=not progress):
-            records.append(fly_episode(env, controller, EVALUATION_SEED_BASE + j))
+            records.append(fly_episode(env, controller, seed_base + j))
         summary = summarise(records)
         summary.update(
             {
                 "policy": policy_path.name,
                 "drogue": drogue.value,
-                "seed_base": EVALUATION_SEED_BASE,
+                "seed_base": seed_base,
                 "wall_s": time.perf_counter() - t0,
                 "policy_metadata": policy.metadata,
                 "rejected_inputs": controller.rejected_inputs,
@@ -276,12 +281,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument("--params-file", type=Path, default=None)
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument(
+        "--selection",
+        action="store_true",
+        help="fly the model-selection seeds instead of the held-out evaluation seeds",
+    )
     a = ap.parse_args(argv)
     if a.seeds < 1:
         ap.error("--seeds must be >= 1")
     params = load_sac_params(a.params_file) if a.params_file else EnvParams()
     summary = evaluate(
-        a.policy, a.seeds, a.out, DrogueModelKind(a.drogue), params, not a.no_progress
+        a.policy,
+        a.seeds,
+        a.out,
+        DrogueModelKind(a.drogue),
+        params,
+        not a.no_progress,
+        SELECTION_SEED_BASE if a.selection else EVALUATION_SEED_BASE,
     )
     print(
         json.dumps(

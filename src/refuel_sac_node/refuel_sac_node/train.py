@@ -77,6 +77,10 @@ VALIDATION_SEED_BASE = 500_000_000
 #: Demonstration episode k of run S is reset with DEMONSTRATION_SEED_BASE + S * stride + k.
 DEMONSTRATION_SEED_BASE = 200_000_000
 EVALUATION_SEED_BASE = 1_000_000_000
+#: Model selection among a run's checkpoints (``evaluate --selection``): validation-range seeds
+#: past the ones validated during training, so that choosing a checkpoint never sees the
+#: held-out evaluation seeds.
+SELECTION_SEED_BASE = VALIDATION_SEED_BASE + 1_000_000
 #: Validation episodes per check.
 VALIDATION_EPISODES = 20
 #: Moving-average window of the learning curves [episodes].
