@@ -31,7 +31,9 @@ def _episodes(successes: list[int]) -> list[dict[str, object]]:
 def test_comparison_table_from_run_folders(tmp_path: Path) -> None:
     # Fails for 100 episodes, then succeeds: the 50-episode mean reaches 0.9 when 45 of the
     # last 50 succeed, at episode 145, and stays there.
-    _write(tmp_path / "sac_seed0" / "episodes.csv", EPISODE_FIELDS, _episodes([0] * 100 + [1] * 100))
+    _write(
+        tmp_path / "sac_seed0" / "episodes.csv", EPISODE_FIELDS, _episodes([0] * 100 + [1] * 100)
+    )
     _write(
         tmp_path / "sac_seed0" / "validation.csv",
         VALIDATION_FIELDS,

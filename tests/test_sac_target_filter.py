@@ -31,7 +31,8 @@ def test_constant_velocity_is_followed_without_lag() -> None:
 
 
 def test_position_offset_decays_as_first_order() -> None:
-    """A 1 m jump with unchanged velocity: the error after n updates is (1 - a)^n, a = dt/(tau+dt)."""
+    """A 1 m jump with unchanged velocity: the error after n updates is (1 - a)^n,
+    a = dt / (tau + dt)."""
     tau = 1.5
     a = DT_S / (tau + DT_S)
     f = DrogueTargetFilter(tau)

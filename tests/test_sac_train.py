@@ -21,6 +21,7 @@ from refuel_sac_node.train import (
     EPISODE_SEED_STRIDE,
     EVALUATION_SEED_BASE,
     MAX_TRAINING_SEED,
+    SELECTION_SEED_BASE,
     VALIDATION_SEED_BASE,
     Algorithm,
     TrainConfig,
@@ -36,6 +37,9 @@ from refuel_sac_node.train import (
 def test_seed_sets_are_disjoint() -> None:
     largest_training = episode_seed(MAX_TRAINING_SEED, EPISODE_SEED_STRIDE - 1)
     assert largest_training < VALIDATION_SEED_BASE < EVALUATION_SEED_BASE
+    # Selection seeds: past every validation seed used in training, short of the held-out set.
+    assert VALIDATION_SEED_BASE + 10_000 < SELECTION_SEED_BASE
+    assert SELECTION_SEED_BASE + 100_000 < EVALUATION_SEED_BASE
     assert episode_seed(2, 5) == 2 * EPISODE_SEED_STRIDE + 5
     with pytest.raises(ValueError):
         episode_seed(MAX_TRAINING_SEED + 1, 0)

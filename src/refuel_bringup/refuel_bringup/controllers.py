@@ -47,12 +47,14 @@ def make_controller(name: str, scenario: ScenarioParams) -> Controller:
 
         from refuel_sac_node.config import NODE_NAME as SAC_NODE
 
-        params = load_params(
+        sac_params = load_params(
             SacNodeParams,
             SAC_NODE,
             params_file=config_file("refuel_sac_node", SAC_NODE),
             overrides=[f"tanker_track_rad:={scenario.tanker_track_rad}"],
         )
-        return SacRendezvousController(load_policy(params.policy_path), params, scenario.tanker())
+        return SacRendezvousController(
+            load_policy(sac_params.policy_path), sac_params, scenario.tanker()
+        )
     names = ", ".join((*CONTROLLER_NAMES, RENDEZVOUS_NAME))
     raise ValueError(f"unknown controller {name!r}; choose one of {names}")

@@ -169,7 +169,8 @@ class ModeSwitchNode:
         )
 
     def _forget_before(self, step: int) -> None:
-        for table in (self._receiver, self._drogue, *self._commands.values()):
+        tables: list[dict[int, Any]] = [self._receiver, self._drogue, *self._commands.values()]
+        for table in tables:
             for old in [k for k in table if k <= step]:
                 del table[old]
 

@@ -19,7 +19,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from types import FrameType
 
@@ -128,8 +128,10 @@ def play_main(args: argparse.Namespace) -> int:
                 raise CliError(f"topics not in the bag: {unknown}", EXIT_USAGE)
             missing_types = [t for t in selected if topics[t].ros_type not in msgs.ALL_TYPES]
             if missing_types:
-                print(f"refuel bag play: skipping topics of unknown types: {missing_types}",
-                      file=sys.stderr)
+                print(
+                    f"refuel bag play: skipping topics of unknown types: {missing_types}",
+                    file=sys.stderr,
+                )
             selected = [t for t in selected if t not in missing_types]
             if not selected:
                 raise CliError("nothing to play", EXIT_USAGE)
@@ -160,8 +162,14 @@ def play_main(args: argparse.Namespace) -> int:
                 period_ns = round(1e9 / args.clock_rate_hz) if args.clock_rate_hz else 0
                 while not stop.is_set():
                     played += _play_once(
-                        bag, selected, pubs, summary.start_ns, args.rate, period_ns,
-                        publish_clock, stop,
+                        bag,
+                        selected,
+                        pubs,
+                        summary.start_ns,
+                        args.rate,
+                        period_ns,
+                        publish_clock,
+                        stop,
                     )
                     if not args.loop:
                         break
@@ -175,7 +183,7 @@ def play_main(args: argparse.Namespace) -> int:
 def _play_once(
     bag: object,
     selected: list[str],
-    pubs: dict[str, object],
+    pubs: Mapping[str, object],
     start_ns: int,
     rate: float,
     clock_period_ns: int,

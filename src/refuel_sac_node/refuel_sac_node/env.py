@@ -11,7 +11,8 @@ Spaces:
 
 * observation: Box(-clip, clip, (15,), float32) = [dx, dy, dz, du, dv, dw, phi, theta, psi]
   relative to the low-passed drogue (:mod:`refuel_sac_node.target_filter`, updated at each
-  decision; the gate, the corridor and the envelope use the true drogue), normalised by :class:`~refuel_sac_node.config.ObservationScales` (see
+  decision; the gate, the corridor and the envelope use the true drogue), normalised by
+  :class:`~refuel_sac_node.config.ObservationScales` (see
   :mod:`refuel_sac_node.geometry` for frames), then the previous normalised action (3,) and
   the normalised (du, dv, dw) of the previous decision (3,)
   (:data:`~refuel_sac_node.geometry.OBS_DIM`: the smoothness reward and the heave);

@@ -41,6 +41,7 @@ FloatArray = npt.NDArray[np.float64]
 #: The package's shipped policy (committed): ``policy_data/sac_rendezvous.npz`` + ``.json``.
 SHIPPED_POLICY_PATH = Path(__file__).resolve().parent / "policy_data" / "sac_rendezvous.npz"
 
+
 class PolicyStatus(enum.Enum):
     """Outcome of one inference."""
 
@@ -280,9 +281,8 @@ class SacRendezvousController:
             self.target.reset(drogue)
         if receiver.is_finite():
             self.tracker.reset(receiver, self.tanker.track_rad)
-            self._last_good = ActuatorCommand(
-                *(float(x) for x in receiver.surfaces_rad), float(receiver.throttle)
-            )
+            elevator, aileron, rudder = (float(x) for x in receiver.surfaces_rad)
+            self._last_good = ActuatorCommand(elevator, aileron, rudder, float(receiver.throttle))
 
     def step(self, receiver: AircraftState, drogue: DrogueState) -> ControlOutput:
         """One control period (see the class docstring)."""

@@ -21,8 +21,9 @@ at constant velocity (120 m/s with the tanker, in NED) is followed without lag; 
 deviations from it are low-passed. In continuous time the deviation passes through
 (1 + 2 tau s) / (1 + tau s)^2: with tau = 1.5 s and 0.2 s updates the gain is 0.74 at the
 0.22 Hz lateral mode and 0.37 at 0.5 Hz, and the swing's velocity, which the climb-rate loop
-reads, is cut more (the velocity alone goes through 1 / (1 + tau s): 0.44 at 0.22 Hz). No tanker track is needed, so the same filter runs in the
-environment and on ``/drogue_pose`` in the node. ``time_constant_s = 0`` passes the drogue
+reads, is cut more (the velocity alone goes through 1 / (1 + tau s): 0.44 at 0.22 Hz).
+No tanker track is needed, so the same filter runs in the environment and on
+``/drogue_pose`` in the node. ``time_constant_s = 0`` passes the drogue
 through unchanged (the v4 observation).
 """
 
