@@ -2,10 +2,11 @@
 the observation area, the mode switch hands over at 10 m, the AMPC flies the docking phase.
 
 In-process (the graph runs the same cores and message conversion; test_mission_graph checks the
-two agree). The test checks the chain, not a success rate. On scenario seeds 0-11 the receiver
-reaches the handover range in all twelve; the probe crosses the capture plane in nine, within
-the 0.3 m radius in three, and docks (radius and closure window) in one, seed 3, flown here.
-Before the AMPC restarted at the handover (``AmpcParams.restart_arm_range_m``) it docked in none.
+two agree). The test checks the chain, not a success rate. With the v5 policy, over scenario
+seeds 0-29 (``refuel montecarlo full --controllers ampc --seeds 30``) the probe crosses the
+capture plane in 21 runs, within the 0.3 m radius in 11, and docks (radius and closure window)
+in 7, seed 3 (flown here) among them. Before the AMPC restarted at the handover
+(``AmpcParams.restart_arm_range_m``) the chain docked in none.
 """
 
 from __future__ import annotations
