@@ -4,7 +4,10 @@
 #   usage: compare_sac_ddpg.sh OUT_DIR [EPISODES] [SEEDS...]
 # Extra options for every training run (the same for both algorithms, e.g. the demonstrations
 # of the shipped policy's recipe) come from the TRAIN_ARGS environment variable:
-#   TRAIN_ARGS="--demonstrations 100 --learning-starts 0" compare_sac_ddpg.sh runs/cmp 150 1 2
+#   TRAIN_ARGS="--demonstrations 100 --bc-steps 12000 --dagger-rounds 4 --dagger-episodes 25 \
+#     --critic-warmup-steps 4000 --learning-starts 0 --initial-entropy-coef 0.05 \
+#     --validation-episodes 20 --validate-every 50" compare_sac_ddpg.sh runs/cmp_v5 800 0 1 2
+# (the v5 comparison of results/README.md; SAC seed 0 there is the shipped run's first 800).
 set -euo pipefail
 out="${1:?usage: compare_sac_ddpg.sh OUT_DIR [EPISODES] [SEEDS...]}"
 episodes="${2:-2000}"
