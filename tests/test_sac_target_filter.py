@@ -107,3 +107,16 @@ def test_bad_records_leave_the_estimate_and_bad_tau_is_refused() -> None:
         DrogueTargetFilter(math.inf)
     with pytest.raises(ValueError, match="finite"):
         DrogueTargetFilter(1.0).reset(nan)
+
+
+def test_clear_starts_afresh_from_the_next_record() -> None:
+    """After clear(), a record earlier than the old estimate is taken as the new start (an
+    episode restarted at t = 0), not refused as stale."""
+    f = DrogueTargetFilter(1.5)
+    f.reset(_drogue(10.0, np.zeros(3), np.zeros(3)))
+    restart = _drogue(0.0, np.array([1.0, 2.0, 3.0]), np.zeros(3))
+    assert f.update(restart).t_s == 10.0  # stale without clear()
+    f.clear()
+    est = f.update(restart)
+    assert est.t_s == 0.0
+    np.testing.assert_array_equal(est.pos_ned_m, restart.pos_ned_m)

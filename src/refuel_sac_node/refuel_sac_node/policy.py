@@ -279,6 +279,9 @@ class SacRendezvousController:
         self._previous_velocity = None
         if drogue.is_finite():
             self.target.reset(drogue)
+        else:
+            # No stale estimate from an earlier run: the first finite record starts it.
+            self.target.clear()
         if receiver.is_finite():
             self.tracker.reset(receiver, self.tanker.track_rad)
             elevator, aileron, rudder = (float(x) for x in receiver.surfaces_rad)

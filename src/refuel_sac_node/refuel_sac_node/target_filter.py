@@ -53,6 +53,10 @@ class DrogueTargetFilter:
         """The current target (None before :meth:`reset`)."""
         return self._estimate
 
+    def clear(self) -> None:
+        """Forget the estimate; the next :meth:`update` starts afresh from its record."""
+        self._estimate = None
+
     def reset(self, drogue: DrogueState) -> DrogueState:
         """Start the estimate at ``drogue`` (a finite record); returns it."""
         if not drogue.is_finite():
