@@ -3,10 +3,12 @@ controller's decision schedule and its handling of bad input."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
+from refuel_core.params import ParameterError
 from refuel_core.records import Controller, ControllerStatus
 from refuel_sac_node.env import RendezvousEnv
 from refuel_sac_node.geometry import OBS_DIM
@@ -125,3 +127,16 @@ def test_controller_schedule_and_bad_input(sb3_and_policy: tuple[object, SacPoli
 def _start(env: RendezvousEnv, seed: int) -> tuple[object, object]:
     env.reset(seed=seed)
     return env.receiver_state, env.drogue_state
+
+
+def test_controller_refuses_a_target_filter_the_policy_was_not_trained_with(
+    sb3_and_policy: tuple[object, SacPolicy, Path],
+) -> None:
+    """The policy's metadata records its training time constant; parameters that disagree are
+    refused at construction, naming the field, and agreeing ones are accepted."""
+    _, policy, _ = sb3_and_policy
+    trained = float(policy.metadata["target_filter_time_constant_s"])
+    SacRendezvousController(policy, EnvParams(target_filter_time_constant_s=trained))
+    other = dataclasses.replace(EnvParams(), target_filter_time_constant_s=trained + 1.0)
+    with pytest.raises(ParameterError, match="target_filter_time_constant_s"):
+        SacRendezvousController(policy, other)

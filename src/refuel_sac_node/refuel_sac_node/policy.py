@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from refuel_core.params import ParameterError
 from refuel_core.records import (
     ActuatorCommand,
     AircraftState,
@@ -236,8 +237,9 @@ class SacRendezvousController:
     every ``params.ticks_per_decision``-th call (the first included) it asks the policy for a
     new guidance command, which the tracker follows until the next decision. The policy
     observes the drogue through :class:`~refuel_sac_node.target_filter.DrogueTargetFilter`,
-    updated at each decision with the time constant the policy was trained with (its metadata's
-    ``target_filter_time_constant_s``; 0, the raw drogue, for policies that predate it).
+    updated at each decision with ``params.target_filter_time_constant_s``; a policy whose
+    metadata records another time constant (the one it was trained with) is refused at
+    construction with a ``ParameterError`` naming the field.
     Non-finite inputs or a failed inference give INVALID_INPUT/INVALID_OUTPUT with the last
     good command held (never a NaN), counted in ``rejected_inputs`` / ``rejected_outputs``.
     """
@@ -260,9 +262,14 @@ class SacRendezvousController:
         self.guidance = GuidanceCommand(0.0, 0.0, 0.0)
         self._previous_action = np.zeros(ACTION_DIM)
         self._previous_velocity: FloatArray | None = None
-        self.target = DrogueTargetFilter(
-            float(policy.metadata.get("target_filter_time_constant_s", 0.0))
-        )
+        trained_tau = policy.metadata.get("target_filter_time_constant_s")
+        tau = self.params.target_filter_time_constant_s
+        if trained_tau is not None and float(trained_tau) != tau:
+            raise ParameterError(
+                "target_filter_time_constant_s",
+                f"{tau} s, but the policy was trained with {float(trained_tau)} s",
+            )
+        self.target = DrogueTargetFilter(tau)
         self.rejected_inputs = 0
         self.rejected_outputs = 0
 

@@ -28,10 +28,10 @@ The law works on the observed relative state (9,) of
   miss the gate); a = k_u (u* - du).
 
 The lateral and along-track gains were chosen by hand, the vertical ones (k_z, its limit, k_w,
-k_d, h_b) by a random search of 50 draws over 30 episodes (reset seeds 300,000,000 + j, disjoint
-from the training, demonstration, validation and evaluation seeds), confirmed on 60 more
-(300,000,100 + j): 59/60 at the gate with the full hose, against 52/60 for the hand-set v4
-gains. They are our choice, not the paper's.
+k_d, h_b) by a random search of 49 draws over 30 episodes (reset seeds 300,000,000 + j, disjoint
+from the training, demonstration, validation and evaluation seeds), then checked with the
+shipped target filter on 120 more (300,000,100 + j and 300,000,200 + j, 60 each): 119/120 at
+the gate with the full hose. They are our choice, not the paper's.
 """
 
 from __future__ import annotations
