@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from refuel_core.constants import G0_MPS2
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import (
     ActuatorCommand,
@@ -41,13 +42,17 @@ from refuel_core.records import (
     DrogueState,
 )
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
+from refuel_sim_node.rigid_body_model import dcm_body_to_ned_of
 
 from refuel_ampc_node.mpc import PlanSource, RollingOptimiser
 from refuel_ampc_node.observer import IncrementalDisturbanceObserver
 from refuel_ampc_node.params import AmpcParams
 from refuel_ampc_node.prediction_model import (
+    IDX_EULER,
     IDX_TIP,
+    IDX_VEL,
     N_ERROR_STATES,
+    N_OUTPUTS,
     DockingPredictionModel,
 )
 from refuel_ampc_node.qp import CondensedQpBuilder
@@ -155,8 +160,12 @@ class AmpcController:
         )
         self.optimiser = RollingOptimiser(self.builder, self.backend, np.array(p.q_diag),
                                           np.array(p.r_increment))
-        if not self.optimiser.design_lqr(self.model.trim_model()):
+        trim_model = self.model.trim_model()
+        self._trim_model = trim_model
+        if not self.optimiser.design_lqr(trim_model):
             raise ValueError("the fallback LQR cannot be designed on the trim model")
+        if p.terminal_cost and not self.optimiser.design_terminal_weight(trim_model):
+            raise ValueError("the terminal weight cannot be designed on the trim model")
         self.observer = IncrementalDisturbanceObserver(N_ERROR_STATES, p.observer_lambda)
         velocity_predictor = DroguePredictor(p.drogue_filter_tau_s, p.drogue_decay_s, p.dt_s)
         self.predictor: DroguePredictor | ArDroguePredictor | IncrementArDroguePredictor
@@ -172,6 +181,10 @@ class AmpcController:
         else:
             self.predictor = velocity_predictor
         self._horizon_s: FloatArray = p.dt_s * np.arange(1, p.np_steps + 1, dtype=float)
+        bank_state = int(IDX_EULER.start or 0)
+        #: Output columns of the bank and the lateral body velocity (None without a weight).
+        self._bank_output = self._output_column(bank_state)
+        self._dv_output = self._output_column(int(IDX_VEL.start or 0) + 1)
         self.last_diagnostics: AmpcDiagnostics | None = None
         self.rejected_inputs = 0
         #: Cycles of this run slower than dt_s (wall clock; reported, never acted on).
@@ -201,6 +214,11 @@ class AmpcController:
         self._profile = ClosurePlanner(p.closure_speed_mps, p.closure_accel_mps2, gate,
                                        p.closure_gate_radius_m)
         self._reset_done = False
+
+    def _output_column(self, state: int) -> int | None:
+        """Output column of error state ``state`` among the regularised outputs, or None."""
+        states = self.params.regularised_states
+        return N_OUTPUTS + states.index(state) if state in states else None
 
     # --- frames -----------------------------------------------------------------------------------
     def nominal_station_ned_m(self, t_s: float) -> FloatArray:
@@ -299,7 +317,8 @@ class AmpcController:
     def _hold(self, status: ControllerStatus, detail: str) -> ControlOutput:
         return ControlOutput(ActuatorCommand.from_array(self._u_out), status, False, detail)
 
-    def _reference(self, t: float, d_pos: FloatArray, tip: FloatArray) -> FloatArray:
+    def _reference(self, t: float, d_pos: FloatArray, tip: FloatArray,
+                   wind_body_mps: FloatArray | None = None) -> FloatArray:
         """y_ref (Np, ny): predicted drogue (relative to p_nom) plus the closure profile, its
         position part clipped to ``reference_error_limit_m`` around the current tip position
         ``tip`` (3,) (a reference governor: the MPC's linear model and its 2 s view cannot
@@ -314,7 +333,25 @@ class AmpcController:
         y_ref[:, 3] += v_plan
         limit = np.asarray(self.params.reference_error_limit_m)
         y_ref[:, 0:3] = tip + np.clip(y_ref[:, 0:3] - tip, -limit, limit)
+        if self.params.bank_feedforward and self._bank_output is not None:
+            y_ref[:, self._bank_output] = self._coordinated_bank_rad(d_pos, pos)
+        if wind_body_mps is not None and self._dv_output is not None:
+            # Zero sideslip: body lateral velocity equal to the wind's (air-relative v = 0).
+            y_ref[:, self._dv_output] = wind_body_mps[1]
         return y_ref
+
+    def _coordinated_bank_rad(self, d_pos: FloatArray, pos: FloatArray) -> FloatArray:
+        """Bank reference (Np,) [rad] of a coordinated turn following the predicted drogue:
+        its lateral acceleration a_left (second differences of the current position ``d_pos``
+        (3,) and the predictions ``pos`` (Np, 3), tanker frame, Y left) needs a_right = g tan(phi)
+        (level coordinated turn: Stevens, Lewis and Johnson, *Aircraft Control and Simulation*,
+        3rd ed., 2016, §2.6), so phi = atan(-a_left / g), bounded."""
+        y = np.concatenate([[d_pos[1]], pos[:, 1]])
+        acc = np.empty(len(pos))
+        acc[:-1] = (y[2:] - 2.0 * y[1:-1] + y[:-2]) / self.params.dt_s**2
+        acc[-1] = acc[-2] if len(acc) > 1 else 0.0
+        bound = self.params.bank_feedforward_limit_rad
+        return np.asarray(np.clip(np.arctan(-acc / G0_MPS2), -bound, bound))
 
     def _cycle_update(self, receiver: AircraftState, drogue: DrogueState, t: float) -> None:
         start = time.perf_counter()
@@ -333,7 +370,8 @@ class AmpcController:
         # u(k-1) is the last command sent; the last period ramped from _u_from to it.
         u_prev_abs = self._u_out.copy()
         du_last = u_prev_abs - self._u_from
-        lin = model.linearise(x_plant, x_err, u_prev_abs, wind)
+        lin = (model.linearise(x_plant, x_err, u_prev_abs, wind) if p.relinearise
+               else self._trim_model)
         lin_s = time.perf_counter() - start
         if self._x_prev is not None:
             # Paper §4.1 with A_k, B_k; the ramp term B_delta du(k-1) and any known w belong to
@@ -341,11 +379,17 @@ class AmpcController:
             known = lin.b_delta @ du_last + lin.w
             self.observer.update(x_err, self._x_prev, model.input_deviation(u_prev_abs), lin.a,
                                  lin.b, known)
-        y_ref = self._reference(t, d_pos, x_err[IDX_TIP])
+        wind_body = (dcm_body_to_ned_of(x_plant).T @ wind) if p.sideslip_reference else None
+        y_ref = self._reference(t, d_pos, x_err[IDX_TIP], wind_body)
         x_target = np.zeros(N_ERROR_STATES)
         x_target[IDX_TIP] = y_ref[0, 0:3]
+        # The terminal weight's target: the tip on the reference at the horizon's end, the body
+        # at trim (the cost-to-go of settling there).
+        x_terminal = np.zeros(N_ERROR_STATES)
+        x_terminal[IDX_TIP] = y_ref[-1, 0:3]
         u_prev_dev = model.input_deviation(u_prev_abs)
-        result = self.optimiser.step(lin, x_err, u_prev_dev, y_ref, self.observer.d_hat, x_target)
+        result = self.optimiser.step(lin, x_err, u_prev_dev, y_ref, self.observer.d_hat, x_target,
+                                     x_terminal)
         u_new = model.input_absolute(result.u)
         if not np.all(np.isfinite(u_new)):
             u_new = u_prev_abs.copy()

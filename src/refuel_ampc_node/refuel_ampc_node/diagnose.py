@@ -8,6 +8,11 @@ velocity over the horizon, relative to the nominal station). The gap between the
 predictor and the clairvoyant one bounds what a better drogue predictor can gain; what remains
 with the clairvoyant one is tracking (airframe agility, receiver turbulence, model error).
 
+A third mode, ``steady``, takes the drogue's motion away instead: the hose flies in the same
+world without turbulence (it hangs steady in the wake) while the receiver flies in the
+scenario's gusts, with the clairvoyant predictor of that steady drogue. What remains is the
+receiver's own station keeping in turbulence.
+
 Per run it prints the mission metrics (DESIGN §5) plus the tracking error's RMS over the last
 ``TERMINAL_WINDOW_S`` before the crossing (Y, Z) and, for the shipped predictor, the RMS error
 of its 1 s-ahead drogue prediction over the run (so predictor error and tracking lag can be
@@ -20,7 +25,7 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -124,16 +129,23 @@ class DiagnosticController(AmpcController):
         self.pred_log.append((t + PREDICTION_CHECK_S, pos[step]))
 
 
+def steady_drogue_scenario(scenario: ScenarioParams) -> ScenarioParams:
+    """The same scenario without turbulence: the world the ``steady`` mode's hose flies in."""
+    return replace(scenario, wind=replace(scenario.wind, turbulence_enabled=False))
+
+
 def diagnose_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
-                  clairvoyant: bool) -> dict[str, float]:
-    """One run; metrics, terminal tracking RMS and (shipped predictor) 1 s prediction RMS."""
+                  clairvoyant: bool, steady_drogue: bool = False) -> dict[str, float]:
+    """One run; metrics, terminal tracking RMS and (shipped predictor) 1 s prediction RMS.
+    ``steady_drogue``: the hose flies without turbulence (see the module docstring)."""
     from refuel_bringup.evaluation import compute_metrics
     from refuel_bringup.inprocess import run_docking
 
     seeded = scenario.with_seed(seed)
-    record = record_drogue(seeded)
+    hose_world = steady_drogue_scenario(seeded) if steady_drogue else None
+    record = record_drogue(seeded if hose_world is None else hose_world)
     ctrl = DiagnosticController(params, record if clairvoyant else None)
-    result = run_docking(seeded, ctrl)
+    result = run_docking(seeded, ctrl, hose_scenario=hose_world)
     m = compute_metrics(result.trace)
     tr = result.trace
     t_end = tr.crossing_t_s if math.isfinite(tr.crossing_t_s) else float(tr.t_s[-1])
@@ -164,18 +176,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--first-seed", type=int, default=1000)
     ap.add_argument("--scenario", default="default")
-    ap.add_argument("--mode", choices=["shipped", "clairvoyant", "both"], default="both")
-    ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE")
+    ap.add_argument("--mode", choices=["shipped", "clairvoyant", "both", "steady"],
+                    default="both", help="steady: the drogue hangs still (hose without "
+                    "turbulence), the receiver flies in the gusts, clairvoyant predictor")
+    ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
+                    help="AMPC parameter override (repeatable)")
+    ap.add_argument("-s", "--scenario-param", action="append", default=[],
+                    metavar="NAME:=VALUE", help="scenario override, e.g. "
+                    "wind.turbulence.preset:=light (repeatable)")
     args = ap.parse_args(argv)
     from refuel_bringup.scenarios import load_scenario
 
-    from refuel_ampc_node.evaluate_docking import build_params
+    from refuel_ampc_node.evaluate_docking import build_params, resolve_scenario_name
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(resolve_scenario_name(args.scenario), tuple(args.scenario_param))
     params = build_params(None, args.param, scenario)
     modes = ["shipped", "clairvoyant"] if args.mode == "both" else [args.mode]
     for mode in modes:
-        rows = [diagnose_seed(scenario, params, s, mode == "clairvoyant")
+        rows = [diagnose_seed(scenario, params, s, mode != "shipped", mode == "steady")
                 for s in range(args.first_seed, args.first_seed + args.seeds)]
         keys = list(rows[0].keys())
         print(f"--- predictor: {mode}")

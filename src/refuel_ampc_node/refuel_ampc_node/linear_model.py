@@ -193,3 +193,36 @@ def discrete_lqr_gain(
     if np.max(np.abs(np.linalg.eigvals(a - b @ k))) >= 1.0:
         return None
     return np.asarray(k, dtype=float)
+
+
+def increment_lqr_terminal_weight(
+    a: FloatArray, b: FloatArray, q: FloatArray, r: FloatArray
+) -> FloatArray | None:
+    """Infinite-horizon cost-to-go P (n+m, n+m) of the increment-weighted LQ problem, the MPC's
+    terminal weight; None when the Riccati equation has no stabilising solution.
+
+    The MPC penalises increments, not inputs, so its tail is an LQ problem on the velocity-form
+    state xi = [x; u(k-1)] with input du (Maciejowski, *Predictive Control with Constraints*,
+    2002, §2.4 and §6.2; Rawlings, Mayne and Diehl, *Model Predictive Control*, 2nd ed., 2017,
+    §2.5: a terminal cost equal to the unconstrained infinite-horizon cost makes the finite
+    horizon cost a Lyapunov function of the nominal closed loop)::
+
+        xi(k+1) = [[A, B], [0, I]] xi(k) + [[B], [I]] du(k),   stage cost x'Qx + du'R du.
+
+    The MPC's cost already weights the horizon's last output, so the weight returned is the
+    Riccati solution P less that stage's own weight, P - blockdiag(Q, 0) = (A - BK)'P(A - BK) +
+    K'RK (positive semidefinite): the cost of every step after the horizon. ``a`` (n, n), ``b``
+    (n, m), ``q`` (n, n) positive semidefinite, ``r`` (m, m) positive definite."""
+    n, m = b.shape
+    a_aug = np.block([[a, b], [np.zeros((m, n)), np.eye(m)]])
+    b_aug = np.vstack([b, np.eye(m)])
+    q_aug = np.zeros((n + m, n + m))
+    q_aug[:n, :n] = q
+    try:
+        p = scipy.linalg.solve_discrete_are(a_aug, b_aug, q_aug, r)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    if not np.all(np.isfinite(p)):
+        return None
+    tail = p - q_aug
+    return np.asarray(0.5 * (tail + tail.T), dtype=float)

@@ -28,7 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from refuel_ampc_node.linear_model import DiscreteLinearModel, discrete_lqr_gain
+from refuel_ampc_node.linear_model import (
+    DiscreteLinearModel,
+    discrete_lqr_gain,
+    increment_lqr_terminal_weight,
+)
 from refuel_ampc_node.qp import BuildStatus, CondensedQpBuilder
 from refuel_ampc_node.solvers import QpBackend, QpSolution
 
@@ -100,13 +104,31 @@ class RollingOptimiser:
         """The last LQR gain (nu, n) or None."""
         return None if self._lqr_gain is None else self._lqr_gain.copy()
 
+    def _state_weight(self, model: DiscreteLinearModel) -> FloatArray:
+        """C'QC plus the regularisation (n, n): the LQ state weight of the LQR fallback and of
+        the terminal weight."""
+        qx = model.c.T @ (self._q_diag[:, None] * model.c)
+        scale = max(float(np.max(np.diag(qx))), 1.0)
+        return np.asarray(qx + LQR_STATE_REGULARISATION * scale * np.eye(model.n_states))
+
+    def design_terminal_weight(self, model: DiscreteLinearModel) -> bool:
+        """Give the builder the increment-LQ cost-to-go of ``model`` as its terminal weight
+        (:func:`~refuel_ampc_node.linear_model.increment_lqr_terminal_weight`); False (and no
+        change) when the Riccati equation fails."""
+        if not model.is_finite():
+            return False
+        pf = increment_lqr_terminal_weight(model.a, model.b, self._state_weight(model),
+                                           np.diag(self._r_diag))
+        if pf is None:
+            return False
+        self.builder.set_terminal_weight(pf)
+        return True
+
     def design_lqr(self, model: DiscreteLinearModel) -> bool:
         """Design (and keep) the fallback LQR gain on ``model``; False when that fails."""
         if not model.is_finite():
             return False
-        qx = model.c.T @ (self._q_diag[:, None] * model.c)
-        scale = max(float(np.max(np.diag(qx))), 1.0)
-        qx = qx + LQR_STATE_REGULARISATION * scale * np.eye(model.n_states)
+        qx = self._state_weight(model)
         gain = discrete_lqr_gain(model.a, model.b, qx, np.diag(self._r_diag))
         if gain is None:
             return False
@@ -128,9 +150,11 @@ class RollingOptimiser:
         y_ref: FloatArray,
         d_hat: FloatArray,
         x_target: FloatArray,
+        x_terminal: FloatArray | None = None,
     ) -> MpcStep:
         """One cycle for model, state x0 (n,), previous command u_prev (nu,), reference y_ref
-        (Np, ny), disturbance estimate d_hat (n,) (B_d = I) and the LQR set-point x_target (n,)."""
+        (Np, ny), disturbance estimate d_hat (n,) (B_d = I), the LQR set-point x_target (n,) and
+        the terminal weight's target state x_terminal (n,) (zero when None)."""
         u_prev = np.asarray(u_prev, dtype=float)
         if not np.all(np.isfinite(u_prev)):
             # No usable previous input: the model's origin (trim) stands in for the missing
@@ -140,7 +164,7 @@ class RollingOptimiser:
         w = model.w + d_hat
         start = time.perf_counter()
         built = self.builder.build(model.a, model.b, model.c, w, x0, u_prev, y_ref,
-                                   model.b_delta, model.y_offset)
+                                   model.b_delta, model.y_offset, x_terminal)
         build_s = time.perf_counter() - start
         if built.status is not BuildStatus.OK or built.problem is None:
             return self._fallback(model, x0, u_prev, x_target, None, f"build: {built.reason}",

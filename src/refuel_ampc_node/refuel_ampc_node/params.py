@@ -75,6 +75,20 @@ class AmpcParams:
     r_increment: tuple[float, ...] = param(
         [50.0, 15.0, 50.0, 5.0],
         "R on increments of elevator, aileron, rudder [1/rad^2] and throttle [-]", low=1e-9)
+    bank_feedforward: bool = param(
+        False, "reference of the bank output: the coordinated-turn bank atan(-a_left / g) of the "
+        "predicted drogue's lateral acceleration instead of level (README \"Bank feedforward\")")
+    bank_feedforward_limit_rad: float = param(
+        0.5236, "bound on the feedforward bank reference [rad] (30 deg)", low=0.0, high=1.0)
+    sideslip_reference: bool = param(
+        False, "reference of the dv output: the measured wind's body-y component (zero sideslip), "
+        "so that its weight penalises sideslip rather than inertial lateral velocity in gusts")
+    relinearise: bool = param(
+        True, "linearise at the current state every cycle (paper §4.1); false: keep the trim "
+        "model in calm air (an LTI MPC, for diagnostics: tracking_probe)")
+    terminal_cost: bool = param(
+        False, "add the increment-LQ cost-to-go of the trim model as terminal weight on the "
+        "horizon's last state (README \"Terminal weight\"); false: the paper's cost")
     solver: str = param("clarabel", "QP solver: clarabel (persistent) or a qpsolvers name")
     solver_max_iterations: int = param(
         DEFAULT_SOLVER_MAX_ITERATIONS, "interior-point iteration cap of the QP (the primary, "

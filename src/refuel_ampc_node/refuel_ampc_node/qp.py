@@ -188,6 +188,22 @@ class CondensedQpBuilder:
         self._u_min_tiled = np.tile(u_lo, nc_steps)
         self._u_max_tiled = np.tile(u_hi, nc_steps)
         self._gamma: FloatArray | None = None
+        self._apow: FloatArray | None = None
+        self.terminal_weight: FloatArray | None = None
+
+    def set_terminal_weight(self, weight: FloatArray | None) -> None:
+        """Terminal weight P_f (n+nu, n+nu) on xi(k+Np) = [x(k+Np) - x_T; u(k+Np-1)] (see
+        :func:`~refuel_ampc_node.linear_model.increment_lqr_terminal_weight`), or None for the
+        paper's cost without one. Raises ValueError for a non-finite or asymmetric weight."""
+        if weight is None:
+            self.terminal_weight = None
+            return
+        pf = np.asarray(weight, dtype=float)
+        if pf.ndim != 2 or pf.shape[0] != pf.shape[1] or pf.shape[0] <= self.nu:
+            raise ValueError(f"terminal weight must be square (n+nu, n+nu), got {pf.shape}")
+        if not np.all(np.isfinite(pf)) or not np.allclose(pf, pf.T, atol=1e-9 * np.abs(pf).max()):
+            raise ValueError("terminal weight must be finite and symmetric")
+        self.terminal_weight = pf
 
     def build(
         self,
@@ -200,11 +216,13 @@ class CondensedQpBuilder:
         y_ref: FloatArray,
         b_delta: FloatArray | None = None,
         y_offset: FloatArray | None = None,
+        x_terminal: FloatArray | None = None,
     ) -> BuildResult:
         """Condense the QP for model (A (n,n), B (n,nu), C (ny,n), w (n,), B_delta (n,nu) or
         None for zero, output offset (ny,) or None), state x0 (n,), previous input u_prev (nu,)
-        and reference y_ref (Np, ny). Never raises for bad numbers: non-finite data gives
-        ``BuildStatus.NON_FINITE``."""
+        and reference y_ref (Np, ny); ``x_terminal`` (n,) is the terminal weight's target state
+        x_T (zero when None; unused without a terminal weight). Never raises for bad numbers:
+        non-finite data gives ``BuildStatus.NON_FINITE``."""
         n = a.shape[0]
         if a.shape != (n, n) or b.shape != (n, self.nu) or c.shape != (self.ny, n):
             raise ValueError(
@@ -261,6 +279,9 @@ class CondensedQpBuilder:
             p.flat[:: self.nz + 1] += self._r_bar
             q = q_theta.T @ err
             const = float(err @ (self._q_bar * err))
+            if self.terminal_weight is not None:
+                p, q, const = self._add_terminal(p, q, const, a, b, b_delta, x0, drift, u_prev,
+                                                 x_terminal)
         if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q)) and np.isfinite(const)):
             return BuildResult(BuildStatus.NON_FINITE, None, "condensed P or q is not finite")
         u_prev_tiled = np.concatenate([u_prev] * self.nc_steps)
@@ -277,6 +298,42 @@ class CondensedQpBuilder:
             error_weight_const=const,
         )
         return BuildResult(BuildStatus.OK, problem)
+
+    def _add_terminal(self, p: FloatArray, q: FloatArray, const: float, a: FloatArray,
+                      b: FloatArray, b_delta: FloatArray | None, x0: FloatArray,
+                      drift: FloatArray, u_prev: FloatArray, x_terminal: FloatArray | None
+                      ) -> tuple[FloatArray, FloatArray, float]:
+        """P, q and the constant with the terminal term ||xi(k+Np) - xi_T||^2_{P_f} added:
+        xi(k+Np) = xi_free + Theta_xi dU with x(k+Np) from the same state recursion as the
+        outputs (A^m, m = 0..Np) and u(k+Np-1) = u(k-1) + sum_j du(k+j)."""
+        assert self.terminal_weight is not None
+        n = a.shape[0]
+        npk, nc, nu = self.np_steps, self.nc_steps, self.nu
+        apow = self._apow
+        if apow is None or apow.shape != (npk + 1, n, n):
+            apow = np.empty((npk + 1, n, n))
+            self._apow = apow
+        apow[0] = np.eye(n)
+        for m in range(1, npk + 1):
+            np.matmul(apow[m - 1], a, out=apow[m])
+        asum = np.cumsum(apow[:-1], axis=0)  # asum[l-1] = sum_{m<l} A^m
+        x_free = apow[npk] @ x0 + asum[npk - 1] @ drift
+        theta_xi = np.zeros((n + nu, self.nz))
+        for j in range(nc):
+            steps = npk - j  # an increment at step j acts for Np - j steps
+            s_l = asum[steps - 1] @ b
+            if b_delta is not None:
+                s_l = s_l + apow[steps - 1] @ b_delta
+            theta_xi[:n, j * nu:(j + 1) * nu] = s_l
+            theta_xi[n:, j * nu:(j + 1) * nu] = np.eye(nu)
+        xi_free = np.concatenate([x_free - (np.zeros(n) if x_terminal is None else x_terminal),
+                                  u_prev])
+        pf = self.terminal_weight
+        pf_theta = pf @ theta_xi
+        p = p + theta_xi.T @ pf_theta
+        p = 0.5 * (p + p.T)
+        q = q + pf_theta.T @ xi_free
+        return p, q, const + float(xi_free @ pf @ xi_free)
 
     def clip_previous_input(self, u_prev: FloatArray) -> FloatArray:
         """Project u(k-1) into [u_min, u_max] so that dU = 0 is always feasible."""

@@ -61,10 +61,14 @@ class InProcessResult:
 
 
 def run_docking(
-    scenario: ScenarioParams, controller: Controller, hose_params: HoseDrogueParams | None = None
+    scenario: ScenarioParams,
+    controller: Controller,
+    hose_params: HoseDrogueParams | None = None,
+    hose_scenario: ScenarioParams | None = None,
 ) -> InProcessResult:
-    """Fly one run of ``scenario`` with ``controller`` in the docking phase."""
-    return run_mission(scenario, controller, None, hose_params)
+    """Fly one run of ``scenario`` with ``controller`` in the docking phase (``hose_scenario``:
+    see :func:`run_mission`)."""
+    return run_mission(scenario, controller, None, hose_params, hose_scenario)
 
 
 def run_mission(
@@ -72,8 +76,13 @@ def run_mission(
     docking: Controller,
     rendezvous: Controller | None = None,
     hose_params: HoseDrogueParams | None = None,
+    hose_scenario: ScenarioParams | None = None,
 ) -> InProcessResult:
     """Fly one run: the docking phase alone, or (phase FULL) rendezvous then docking.
+
+    ``hose_scenario`` (diagnostics only) flies the hose-drogue in another scenario's world (for
+    example the same one without turbulence, so that the drogue hangs steady while the receiver
+    flies in the gusts); None: the run's own scenario.
 
     As in the graph, every controller computes every step (so the docking controller is warm at
     the handover) and the mode switch picks whose command the plant flies.
@@ -82,7 +91,8 @@ def run_mission(
     if full and rendezvous is None:
         raise ValueError("a FULL mission needs a rendezvous controller")
     hose = build_hose_drogue(
-        scenario, hose_params if hose_params is not None else HoseDrogueParams()
+        scenario if hose_scenario is None else hose_scenario,
+        hose_params if hose_params is not None else HoseDrogueParams(),
     )
     guards = {docking.name: ControllerGuard(docking, NEUTRAL_COMMAND)}
     if full and rendezvous is not None:
