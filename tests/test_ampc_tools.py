@@ -4,7 +4,6 @@ tracking probe, and the steady-drogue world of ``diagnose --mode steady``."""
 from __future__ import annotations
 
 import numpy as np
-from refuel_ampc_node import tune
 from refuel_ampc_node.diagnose import record_drogue, steady_drogue_scenario
 from refuel_ampc_node.params import AmpcParams, load_ampc_params
 from refuel_ampc_node.tracking_probe import LinearisedPlant, probe
@@ -13,6 +12,8 @@ from refuel_core.frames import ned_to_tanker
 from refuel_core.records import ActuatorCommand
 from refuel_sim_node.jsbsim_plant import PlantParams
 from refuel_sim_node.numpy_plant import NumpyPlant
+
+from refuel_ampc_node import tune
 
 #: Seed of the tuner draws sampled here.
 RNG_SEED = 3
