@@ -29,10 +29,12 @@ import math
 import time
 from collections import deque
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 from refuel_core.constants import G0_MPS2
+from refuel_core.params import ParameterError
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import (
     ActuatorCommand,
@@ -44,6 +46,7 @@ from refuel_core.records import (
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 from refuel_sim_node.rigid_body_model import dcm_body_to_ned_of
 
+from refuel_ampc_node.linear_model import DiscreteLinearModel
 from refuel_ampc_node.mpc import PlanSource, RollingOptimiser
 from refuel_ampc_node.observer import IncrementalDisturbanceObserver
 from refuel_ampc_node.params import AmpcParams
@@ -63,6 +66,8 @@ from refuel_ampc_node.reference import (
     IncrementArDroguePredictor,
 )
 from refuel_ampc_node.solvers import make_backend
+from refuel_ampc_node.wind_predictor import DEFAULT_FILE as WIND_ARX_FILE
+from refuel_ampc_node.wind_predictor import WindArxDroguePredictor, WindArxModel
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -168,12 +173,22 @@ class AmpcController:
             raise ValueError("the terminal weight cannot be designed on the trim model")
         self.observer = IncrementalDisturbanceObserver(N_ERROR_STATES, p.observer_lambda)
         velocity_predictor = DroguePredictor(p.drogue_filter_tau_s, p.drogue_decay_s, p.dt_s)
-        self.predictor: DroguePredictor | ArDroguePredictor | IncrementArDroguePredictor
+        self.predictor: (DroguePredictor | ArDroguePredictor | IncrementArDroguePredictor
+                         | WindArxDroguePredictor)
+        coeffs = np.array([p.drogue_increment_ar_x, p.drogue_increment_ar_y,
+                           p.drogue_increment_ar_z])
         if p.drogue_predictor == "increment_ar":
-            coeffs = np.array([p.drogue_increment_ar_x, p.drogue_increment_ar_y,
-                               p.drogue_increment_ar_z])
             self.predictor = IncrementArDroguePredictor(
                 coeffs, p.dt_s, p.np_steps, p.drogue_max_excursion_m, velocity_predictor)
+        elif p.drogue_predictor == "wind_arx":
+            path = Path(p.drogue_wind_arx_file) if p.drogue_wind_arx_file else WIND_ARX_FILE
+            try:
+                self.predictor = WindArxDroguePredictor(
+                    WindArxModel.load(path), p.dt_s, p.np_steps, p.drogue_max_excursion_m,
+                    IncrementArDroguePredictor(coeffs, p.dt_s, p.np_steps,
+                                               p.drogue_max_excursion_m, velocity_predictor))
+            except ValueError as exc:
+                raise ParameterError("drogue_wind_arx_file", str(exc)) from exc
         elif p.drogue_predictor == "ar":
             self.predictor = ArDroguePredictor(p.drogue_ar_order, p.drogue_ar_forgetting,
                                                p.dt_s, p.drogue_max_excursion_m,
@@ -340,6 +355,42 @@ class AmpcController:
             y_ref[:, self._dv_output] = wind_body_mps[1]
         return y_ref
 
+    def _horizon_models(self, lin: DiscreteLinearModel, x_err: FloatArray, u_prev_dev: FloatArray,
+                        wind: FloatArray, t: float) -> list[DiscreteLinearModel] | None:
+        """Np models for the time-varying prediction (``ltv_points`` > 0), or None (the paper's
+        single model) when there is no previous plan or a linearisation fails.
+
+        The rest of the previous plan (its increments after the one already applied, then
+        held) is rolled out on this cycle's model ``lin`` (with the observer's d_hat); the
+        nonlinear model is linearised again at ``ltv_points`` evenly spaced steps of that
+        rollout, and each linearisation serves the steps up to the next one (real-time
+        iteration: Diehl, Bock and Schloeder 2005)."""
+        plan = self.optimiser.plan
+        p = self.params
+        if plan is None:
+            return None
+        nu = plan.shape[1]
+        shifted = np.zeros((p.np_steps, nu))
+        shifted[: plan.shape[0] - 1] = plan[1:]
+        d_hat = self.observer.d_hat
+        points = {round(k * p.np_steps / (p.ltv_points + 1)) for k in range(1, p.ltv_points + 1)}
+        models: list[DiscreteLinearModel] = []
+        current = lin
+        x, u = x_err.copy(), u_prev_dev.copy()
+        for i in range(p.np_steps):
+            if i in points:
+                t_i = t + i * p.dt_s
+                x_plant = self.model.plant_state(x, self.nominal_station_ned_m(t_i))
+                candidate = self.model.linearise(x_plant, x, self.model.input_absolute(u), wind)
+                if not candidate.is_finite():
+                    return None
+                current = candidate
+            models.append(current)
+            du = shifted[i]
+            u = u + du
+            x = lin.one_step(x, u, du) + d_hat
+        return models
+
     def _coordinated_bank_rad(self, d_pos: FloatArray, pos: FloatArray) -> FloatArray:
         """Bank reference (Np,) [rad] of a coordinated turn following the predicted drogue:
         its lateral acceleration a_left (second differences of the current position ``d_pos``
@@ -362,6 +413,8 @@ class AmpcController:
         model = self.model
         d_pos, d_vel = self._drogue_relative(drogue, t)
         self.predictor.observe(d_pos, d_vel)
+        if isinstance(self.predictor, WindArxDroguePredictor):
+            self.predictor.observe_wind(ned_to_tanker(receiver.wind_ned_mps, p.tanker_track_rad))
         rel = self.tracking_error_tanker_m(receiver, drogue)
         self._profile.update(t, float(np.hypot(rel[1], rel[2])))
         x_plant = model.plant_state_from_record(receiver)
@@ -388,8 +441,10 @@ class AmpcController:
         x_terminal = np.zeros(N_ERROR_STATES)
         x_terminal[IDX_TIP] = y_ref[-1, 0:3]
         u_prev_dev = model.input_deviation(u_prev_abs)
+        horizon = (self._horizon_models(lin, x_err, u_prev_dev, wind, t)
+                   if p.ltv_points > 0 else None)
         result = self.optimiser.step(lin, x_err, u_prev_dev, y_ref, self.observer.d_hat, x_target,
-                                     x_terminal)
+                                     x_terminal, horizon)
         u_new = model.input_absolute(result.u)
         if not np.all(np.isfinite(u_new)):
             u_new = u_prev_abs.copy()

@@ -23,6 +23,7 @@ from __future__ import annotations
 import enum
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,7 @@ from refuel_ampc_node.linear_model import (
     discrete_lqr_gain,
     increment_lqr_terminal_weight,
 )
-from refuel_ampc_node.qp import BuildStatus, CondensedQpBuilder
+from refuel_ampc_node.qp import BuildStatus, CondensedQpBuilder, StepModel
 from refuel_ampc_node.solvers import QpBackend, QpSolution
 
 FloatArray = npt.NDArray[np.float64]
@@ -100,6 +101,12 @@ class RollingOptimiser:
         self.fallbacks = 0
 
     @property
+    def plan(self) -> FloatArray | None:
+        """The last QP plan (Nc, nu) of increments, a copy (None before the first or after a
+        fallback that dropped it)."""
+        return None if self._plan is None else self._plan.copy()
+
+    @property
     def lqr_gain(self) -> FloatArray | None:
         """The last LQR gain (nu, n) or None."""
         return None if self._lqr_gain is None else self._lqr_gain.copy()
@@ -151,10 +158,13 @@ class RollingOptimiser:
         d_hat: FloatArray,
         x_target: FloatArray,
         x_terminal: FloatArray | None = None,
+        horizon: Sequence[DiscreteLinearModel] | None = None,
     ) -> MpcStep:
         """One cycle for model, state x0 (n,), previous command u_prev (nu,), reference y_ref
         (Np, ny), disturbance estimate d_hat (n,) (B_d = I), the LQR set-point x_target (n,) and
-        the terminal weight's target state x_terminal (n,) (zero when None)."""
+        the terminal weight's target state x_terminal (n,) (zero when None). ``horizon`` (Np
+        models, optional) predicts step i with horizon[i] instead of ``model`` (successive
+        linearisation, :meth:`CondensedQpBuilder.build_ltv`); the fallbacks use ``model``."""
         u_prev = np.asarray(u_prev, dtype=float)
         if not np.all(np.isfinite(u_prev)):
             # No usable previous input: the model's origin (trim) stands in for the missing
@@ -163,8 +173,13 @@ class RollingOptimiser:
         u_prev = self.builder.clip_previous_input(u_prev)
         w = model.w + d_hat
         start = time.perf_counter()
-        built = self.builder.build(model.a, model.b, model.c, w, x0, u_prev, y_ref,
-                                   model.b_delta, model.y_offset, x_terminal)
+        if horizon is not None:
+            steps = [StepModel(m.a, m.b, m.b_delta, m.w + d_hat, m.c, m.output_offset())
+                     for m in horizon]
+            built = self.builder.build_ltv(steps, x0, u_prev, y_ref)
+        else:
+            built = self.builder.build(model.a, model.b, model.c, w, x0, u_prev, y_ref,
+                                       model.b_delta, model.y_offset, x_terminal)
         build_s = time.perf_counter() - start
         if built.status is not BuildStatus.OK or built.problem is None:
             return self._fallback(model, x0, u_prev, x_target, None, f"build: {built.reason}",

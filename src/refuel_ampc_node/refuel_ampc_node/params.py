@@ -86,6 +86,10 @@ class AmpcParams:
     relinearise: bool = param(
         True, "linearise at the current state every cycle (paper §4.1); false: keep the trim "
         "model in calm air (an LTI MPC, for diagnostics: tracking_probe)")
+    ltv_points: int = param(
+        0, "extra linearisation points along the horizon (0: the paper's one model per cycle); "
+        "the previous plan, rolled out on this cycle's model, gives the states (README "
+        "\"Successive linearisation\")", low=0, high=100)
     terminal_cost: bool = param(
         False, "add the increment-LQ cost-to-go of the trim model as terminal weight on the "
         "horizon's last state (README \"Terminal weight\"); false: the paper's cost")
@@ -114,9 +118,14 @@ class AmpcParams:
         "largest position error X, Y, Z the reference may ask the MPC to remove [m] "
         "(reference governor; keeps large errors from demanding steep banks)", low=0.01)
     drogue_predictor: str = param(
-        "increment_ar", "drogue predictor: increment_ar (fixed, identified offline), ar (online "
-        "AR-RLS) or velocity (refuel_ampc_node.reference)",
-        choices=["increment_ar", "ar", "velocity"])
+        "increment_ar", "drogue predictor: increment_ar (fixed, identified offline), wind_arx "
+        "(direct multi-step ARX on the drogue and the receiver's measured wind, "
+        "refuel_ampc_node.wind_predictor), ar (online AR-RLS) or velocity "
+        "(refuel_ampc_node.reference)",
+        choices=["increment_ar", "wind_arx", "ar", "velocity"])
+    drogue_wind_arx_file: str = param(
+        "", "wind_arx coefficients (.npz of refuel_ampc_node.wind_predictor); empty: the "
+        "packaged ones (paper scenario, tuning seeds 1100-1139)")
     drogue_increment_ar_x: tuple[float, ...] = param(
         list(INCREMENT_AR_X), "increment-AR coefficients b_1..b_p of the drogue's tanker X "
         "(identify_drogue; paper scenario, tuning seeds 1000-1007)")
@@ -154,6 +163,11 @@ class AmpcParams:
         low=0.5)
 
     def __post_init__(self) -> None:
+        if self.ltv_points >= self.np_steps:
+            raise ParameterError("ltv_points", f"must be below np_steps={self.np_steps}")
+        if self.ltv_points > 0 and self.terminal_cost:
+            raise ParameterError("ltv_points", "the time-varying prediction has no terminal "
+                                 "weight: set terminal_cost false")
         if self.restart_arm_range_m < self.handover_range_m:
             raise ParameterError("restart_arm_range_m", "must be >= handover_range_m")
         for name, size in (("q_position", 3), ("q_velocity", 3), ("q_body", 10),

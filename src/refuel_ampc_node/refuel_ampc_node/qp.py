@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -109,6 +110,20 @@ class QpProblem:
             and np.all(u_rows >= self.u_lower - tol)
             and np.all(u_rows <= self.u_upper + tol)
         )
+
+
+@dataclass(frozen=True)
+class StepModel:
+    """One step of a time-varying prediction: A (n, n), B (n, nu), B_delta (n, nu), w (n,)
+    (all terms constant over the step, disturbance estimate included), C (ny, n) and
+    y_offset (ny,) of the output after the step."""
+
+    a: FloatArray
+    b: FloatArray
+    b_delta: FloatArray
+    w: FloatArray
+    c: FloatArray
+    y_offset: FloatArray
 
 
 @dataclass(frozen=True)
@@ -189,6 +204,14 @@ class CondensedQpBuilder:
         self._u_max_tiled = np.tile(u_hi, nc_steps)
         self._gamma: FloatArray | None = None
         self._apow: FloatArray | None = None
+        # Time-varying form (build_ltv): u(k+i) - u(k-1) = held[i] @ dU and du(k+i) = step[i] @ dU.
+        self._held_selector = np.zeros((np_steps, nu, self.nz))
+        self._step_selector = np.zeros((np_steps, nu, self.nz))
+        for i in range(np_steps):
+            for j in range(min(i, nc_steps - 1) + 1):
+                self._held_selector[i, :, j * nu:(j + 1) * nu] = np.eye(nu)
+            if i < nc_steps:
+                self._step_selector[i, :, i * nu:(i + 1) * nu] = np.eye(nu)
         self.terminal_weight: FloatArray | None = None
 
     def set_terminal_weight(self, weight: FloatArray | None) -> None:
@@ -272,16 +295,74 @@ class CondensedQpBuilder:
                 .transpose(0, 2, 1, 3)
                 .reshape(self.np_steps * self.ny, self.nz)
             )
-            err = (y_free - y_ref).reshape(-1)
-            q_theta = self._q_bar[:, None] * theta
-            p = theta.T @ q_theta
-            p = 0.5 * (p + p.T)
-            p.flat[:: self.nz + 1] += self._r_bar
-            q = q_theta.T @ err
-            const = float(err @ (self._q_bar * err))
+            p, q, const = self._cost_terms(y_free, theta, y_ref)
             if self.terminal_weight is not None:
                 p, q, const = self._add_terminal(p, q, const, a, b, b_delta, x0, drift, u_prev,
                                                  x_terminal)
+        return self._problem(p, q, const, u_prev, y_free, theta)
+
+    def build_ltv(
+        self,
+        models: Sequence[StepModel],
+        x0: FloatArray,
+        u_prev: FloatArray,
+        y_ref: FloatArray,
+    ) -> BuildResult:
+        """Condense the QP for a model that varies over the horizon: ``models[i]`` (Np of them)
+        gives x(k+i+1) = A_i x(k+i) + B_i u(k+i) + B_delta_i du(k+i) + w_i and
+        y(k+i+1) = C_i x(k+i+1) + y_offset_i (successive linearisation along a predicted
+        trajectory: Diehl, Bock and Schloeder, SIAM J. Control Optim. 43(5), 2005, the
+        real-time iteration). The prediction is the same recursion as :meth:`build`'s, carried
+        as free response plus sensitivity G_i = dx(k+i)/dU:
+
+            x_free(i+1) = A_i x_free(i) + B_i u(k-1) + w_i,
+            G(i+1) = A_i G(i) + B_i H_i + B_delta_i E_i,
+
+        with H_i, E_i the selectors of the held input and of the increment at step i; with
+        every model equal it gives :meth:`build`'s problem (tested). No terminal weight. Never
+        raises for bad numbers: non-finite data gives ``BuildStatus.NON_FINITE``."""
+        if len(models) != self.np_steps:
+            raise ValueError(f"need {self.np_steps} step models, got {len(models)}")
+        if y_ref.shape != (self.np_steps, self.ny):
+            raise ValueError(
+                f"y_ref must have shape ({self.np_steps}, {self.ny}), got {y_ref.shape}")
+        n = x0.shape[0]
+        for m in models:
+            if (m.a.shape != (n, n) or m.b.shape != (n, self.nu) or m.c.shape != (self.ny, n)
+                    or m.b_delta.shape != (n, self.nu)):
+                raise ValueError("step model shapes do not match the builder")
+        with np.errstate(all="ignore"):
+            x_free = np.asarray(x0, dtype=float).copy()
+            g = np.zeros((n, self.nz))
+            y_free = np.empty((self.np_steps, self.ny))
+            theta = np.empty((self.np_steps, self.ny, self.nz))
+            for i, m in enumerate(models):
+                x_free = m.a @ x_free + m.b @ u_prev + m.w
+                g = m.a @ g + m.b @ self._held_selector[i] + m.b_delta @ self._step_selector[i]
+                y_free[i] = m.c @ x_free + m.y_offset
+                theta[i] = m.c @ g
+            theta_flat = theta.reshape(self.np_steps * self.ny, self.nz)
+            if not (np.all(np.isfinite(y_free)) and np.all(np.isfinite(theta_flat))
+                    and np.all(np.isfinite(y_ref)) and np.all(np.isfinite(u_prev))):
+                return BuildResult(BuildStatus.NON_FINITE, None,
+                                   "time-varying prediction or reference is not finite")
+            p, q, const = self._cost_terms(y_free, theta_flat, y_ref)
+        return self._problem(p, q, const, u_prev, y_free, theta_flat)
+
+    def _cost_terms(self, y_free: FloatArray, theta: FloatArray,
+                    y_ref: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+        """P (nz, nz), q (nz,) and the constant of the paper's cost for a prediction."""
+        err = (y_free - y_ref).reshape(-1)
+        q_theta = self._q_bar[:, None] * theta
+        p = theta.T @ q_theta
+        p = 0.5 * (p + p.T)
+        p.flat[:: self.nz + 1] += self._r_bar
+        q = q_theta.T @ err
+        return p, q, float(err @ (self._q_bar * err))
+
+    def _problem(self, p: FloatArray, q: FloatArray, const: float, u_prev: FloatArray,
+                 y_free: FloatArray, theta: FloatArray) -> BuildResult:
+        """The :class:`QpProblem` (or NON_FINITE) of assembled cost terms."""
         if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q)) and np.isfinite(const)):
             return BuildResult(BuildStatus.NON_FINITE, None, "condensed P or q is not finite")
         u_prev_tiled = np.concatenate([u_prev] * self.nc_steps)
