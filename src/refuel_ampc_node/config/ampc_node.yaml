@@ -15,12 +15,14 @@ ampc_node:
     solver: clarabel
     solver_max_iterations: 50      # the deterministic limit of each QP
     solver_time_limit_s: 1.0       # wall-clock safety net only (README "Determinism")
-    closure_speed_mps: 0.8
+    closure_speed_mps: 0.9            # centre of the plane-normal window once the drogue's surge adds (README)
     closure_accel_mps2: 0.5
     closure_gate_window_m: [6.0, 3.2]   # wait for alignment before the mode switch's 3 m guard range
     closure_gate_radius_m: 0.5
-    reference_error_limit_m: [2.0, 1.0, 1.0]
-    drogue_predictor: increment_ar     # fixed model identified offline (README)
+    reference_error_limit_m: [2.0, 2.0, 2.0]
+    bank_feedforward: true             # coordinated-turn bank of the predicted drogue (README)
+    ltv_points: 6                      # successive linearisation along the horizon (README)
+    drogue_predictor: wind_arx         # drogue + measured wind, identified offline (README)
     drogue_increment_ar_x: [2.96013, -3.77119, 2.83608, -1.53301, 0.68742, -0.23528, 0.02727]
     drogue_increment_ar_y: [2.72621, -2.78266, 1.41404, -0.52916, 0.18115, 0.03404, -0.05571]
     drogue_increment_ar_z: [3.03823, -3.84568, 2.79081, -1.48570, 0.67864, -0.22649, 0.03002]
