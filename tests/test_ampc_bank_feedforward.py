@@ -83,6 +83,9 @@ def _lateral_tracking_rms(feedforward: bool) -> float:
     """Lateral RMS [m] of tip minus target, NumPy receiver, calm air, closure held back."""
     params = load_ampc_params(overrides=(
         f"bank_feedforward:={'true' if feedforward else 'false'}",
+        # The setting the feedforward was measured in (package README): the paper's single
+        # linearisation per cycle, the fixed increment-AR predictor.
+        "ltv_points:=0", "drogue_predictor:=increment_ar",
         # The gate never opens (radius below any error reached): pure tracking behind the target.
         "closure_gate_radius_m:=0.01", "closure_gate_window_m:=[6.0, 5.0]",
     ))

@@ -2,10 +2,12 @@
 the observation area, the mode switch hands over at 10 m, the AMPC flies the docking phase.
 
 In-process (the graph runs the same cores and message conversion; test_mission_graph checks the
-two agree). The test checks the chain, not a success rate. With the v5 policy, over scenario
-seeds 0-29 (``refuel montecarlo full --controllers ampc --seeds 30``) the probe crosses the
-capture plane in 21 runs, within the 0.3 m radius in 11, and docks (radius and closure window)
-in 7, seed 3 (flown here) among them. Before the AMPC restarted at the handover
+two agree). The test checks the chain, not a success rate. With the v5 policy and the AMPC's
+second configuration (wind-ARX predictor, successive linearisation, bank feedforward), over
+scenario seeds 0-29 (``refuel montecarlo full --controllers ampc --seeds 30``) the probe crosses
+the capture plane in all 30 runs and docks (radius and closure window) in 21, seed 0 (flown
+here) among them; with the first configuration it docked in 7 (seed 3 among them, which now
+misses by 0.36 m). Before the AMPC restarted at the handover
 (``AmpcParams.restart_arm_range_m``) the chain docked in none.
 """
 
@@ -22,7 +24,7 @@ from refuel_sac_node.policy import SHIPPED_POLICY_PATH
 #: Handover range of the mode switch [m] (paper §5: AMPC for the last 10 m).
 HANDOVER_RANGE_M = 10.0
 #: The scenario seed whose full mission docks (module docstring).
-FULL_MISSION_SEED = 3
+FULL_MISSION_SEED = 0
 
 
 def test_shipped_policy_exists_and_loads() -> None:

@@ -3,7 +3,11 @@
 * ``ampc_solve_p50_ms`` / ``ampc_solve_p99_ms``: wall time of the persistent Clarabel solve
   (update of P, q, b and the interior-point iterations) per MPC cycle;
 * ``ampc_cycle_p99_ms``: one whole MPC cycle inside :meth:`AmpcController.step` (error state,
-  re-linearisation and discretisation, observer, reference, condensing, solve);
+  re-linearisation and discretisation, the extra linearisations along the horizon, observer,
+  reference, condensing, solve) of the shipped configuration (the package YAML);
+* ``ampc_paper_form_cycle_p99_ms`` / ``ampc_paper_form_cycle_cpu_p99_ms``: the same cycle with
+  one linearisation per cycle (``ltv_points: 0``, the paper's form), in the same invocation, so
+  the price of the successive linearisation reads as a ratio against it;
 * ``ampc_cycle_cpu_p50_ms`` / ``ampc_cycle_cpu_p99_ms``: the same cycle's CPU time on the
   calling thread (``time.thread_time``): on a machine shared with other work the wall-clock
   tail also holds the time the scheduler gave other processes; the CPU time is what the cycle
@@ -26,6 +30,7 @@ import math
 import sys
 import time
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import numpy.typing as npt
@@ -35,7 +40,7 @@ from refuel_sim_node.numpy_plant import NumpyPlant
 
 from refuel_ampc_node import do_mpc_peer
 from refuel_ampc_node.controller import AmpcController
-from refuel_ampc_node.params import AmpcParams
+from refuel_ampc_node.params import AmpcParams, load_ampc_params
 from refuel_ampc_node.qp import CondensedQpBuilder
 from refuel_ampc_node.solvers import ClarabelBackend
 
@@ -149,7 +154,9 @@ def do_mpc_comparison(samples: int, seed: int = 0) -> dict[str, float] | None:
 def run_benchmarks(quick: bool) -> dict[str, float]:
     """The AMPC's metrics; ``quick`` runs fewer cycles (seconds instead of about a minute)."""
     cycles = 150 if quick else 2000
-    timings = closed_loop_timings(cycles)
+    shipped = load_ampc_params()
+    timings = closed_loop_timings(cycles, shipped)
+    paper_form = closed_loop_timings(cycles, replace(shipped, ltv_points=0))
     metrics = {
         "ampc_solve_p50_ms": float(np.percentile(timings["solve"], 50)),
         "ampc_solve_p99_ms": float(np.percentile(timings["solve"], 99)),
@@ -159,6 +166,8 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
         "ampc_cycle_cpu_p99_ms": float(np.percentile(timings["cycle_cpu"], 99)),
         "ampc_linearise_p50_ms": float(np.percentile(timings["linearise"], 50)),
         "ampc_build_p50_ms": float(np.percentile(timings["build"], 50)),
+        "ampc_paper_form_cycle_p99_ms": float(np.percentile(paper_form["cycle"], 99)),
+        "ampc_paper_form_cycle_cpu_p99_ms": float(np.percentile(paper_form["cycle_cpu"], 99)),
     }
     comparison = do_mpc_comparison(5 if quick else 30)
     if comparison is None:

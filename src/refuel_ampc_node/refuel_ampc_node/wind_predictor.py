@@ -13,11 +13,15 @@ one-step model compound over 20 steps): with d(k) the drogue's position relative
 station and w(k) the receiver's measured wind, both in the tanker frame,
 
     d(k+h) - d(k) = theta_h' phi(k),   h = 1..Np,
-    phi(k) = [dd(k), ..., dd(k-m_d+1), w(k), ..., w(k-m_w+1), 1],   dd(k) = d(k) - d(k-1),
+    phi(k) = [dd(k), ..., dd(k-m_d+1), dw(k), ..., dw(k-m_w+1), 1],
+    dd(k) = d(k) - d(k-1),   dw(k) = w(k) - w(k-1),
 
 fitted by ridge-regularised least squares over the three axes jointly (121 regressors for
 m_d = 30, m_w = 10). Velocities over the horizon are central differences of the predicted
-positions. Until the history is full the predictor answers with its fallback (the increment-AR
+positions. The wind enters through its increments, so a steady wind (a crosswind, another
+wake, calm air) shifts nothing: on held-out records the increments predict as well as the
+absolute wind at 0.5-1 s (1 s: 0.188 / 0.236 m against 0.187 / 0.240 m) and a little worse at
+2 s (0.67 / 0.75 m against 0.62 / 0.73 m). Until the history is full the predictor answers with its fallback (the increment-AR
 predictor), so a cold start is never worse than the shipped one.
 
 Identification data: the scenario's hose-drogue flown alone (with the bow wave off it does not
@@ -109,10 +113,11 @@ class WindArxModel:
 
 
 def regressor(increments: Sequence[FloatArray] | FloatArray,
-              winds: Sequence[FloatArray] | FloatArray) -> FloatArray:
-    """phi (n_regressors,) from the newest-last increments (m_d, 3) and winds (m_w, 3)."""
+              wind_increments: Sequence[FloatArray] | FloatArray) -> FloatArray:
+    """phi (n_regressors,) from the newest-last drogue increments (m_d, 3) and wind increments
+    (m_w, 3)."""
     return np.concatenate([np.asarray(increments)[::-1].reshape(-1),
-                           np.asarray(winds)[::-1].reshape(-1), [1.0]])
+                           np.asarray(wind_increments)[::-1].reshape(-1), [1.0]])
 
 
 def fit(records: Sequence[tuple[FloatArray, FloatArray]], np_steps: int, dt_s: float,
@@ -123,8 +128,9 @@ def fit(records: Sequence[tuple[FloatArray, FloatArray]], np_steps: int, dt_s: f
     lag = max(increments, wind_samples)
     for pos, wind in records:
         inc = np.diff(pos, axis=0)  # inc[k-1] = d(k) - d(k-1)
+        winc = np.diff(wind, axis=0)
         for k in range(lag, len(pos) - np_steps):
-            rows.append(regressor(inc[k - increments:k], wind[k - wind_samples + 1:k + 1]))
+            rows.append(regressor(inc[k - increments:k], winc[k - wind_samples:k]))
             targets.append((pos[k + 1:k + 1 + np_steps] - pos[k]).reshape(-1))
     phi = np.array(rows)
     y = np.array(targets)
@@ -148,7 +154,8 @@ class WindArxDroguePredictor:
         self.max_excursion_m = max_excursion_m
         self.fallback = fallback
         self._increments: deque[FloatArray] = deque(maxlen=model.increments)
-        self._winds: deque[FloatArray] = deque(maxlen=model.wind_samples)
+        # One more wind sample than increments.
+        self._winds: deque[FloatArray] = deque(maxlen=model.wind_samples + 1)
         self._last: FloatArray | None = None
         self.rejected = 0
 
@@ -182,7 +189,7 @@ class WindArxDroguePredictor:
     def ready(self) -> bool:
         """True when both histories are full."""
         return (len(self._increments) == self.model.increments
-                and len(self._winds) == self.model.wind_samples)
+                and len(self._winds) == self.model.wind_samples + 1)
 
     def predict(self, pos_rel_m: FloatArray,
                 horizon_s: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -190,7 +197,7 @@ class WindArxDroguePredictor:
         if not self.ready:
             return self.fallback.predict(pos_rel_m, horizon_s)  # type: ignore[attr-defined]
         h = len(horizon_s)
-        phi = regressor(list(self._increments), list(self._winds))
+        phi = regressor(list(self._increments), np.diff(np.array(self._winds), axis=0))
         disp = (phi @ self.model.theta).reshape(-1, 3)[:h]
         disp = np.clip(disp, -self.max_excursion_m, self.max_excursion_m)
         pos0 = np.asarray(pos_rel_m, dtype=float)
@@ -238,8 +245,9 @@ def heldout_rms(model: WindArxModel, records: Sequence[tuple[FloatArray, FloatAr
     errs = []
     for pos, wind in records:
         inc = np.diff(pos, axis=0)
+        winc = np.diff(wind, axis=0)
         for k in range(lag, len(pos) - model.np_steps):
-            phi = regressor(inc[k - model.increments:k], wind[k - model.wind_samples + 1:k + 1])
+            phi = regressor(inc[k - model.increments:k], winc[k - model.wind_samples:k])
             disp = (phi @ model.theta).reshape(-1, 3)
             errs.append([disp[s] - (pos[k + 1 + s] - pos[k]) for s in steps])
     return np.asarray(np.sqrt(np.mean(np.square(np.array(errs)), axis=0)))
