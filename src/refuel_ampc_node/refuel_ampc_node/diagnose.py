@@ -26,6 +26,7 @@ import math
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -134,10 +135,35 @@ def steady_drogue_scenario(scenario: ScenarioParams) -> ScenarioParams:
     return replace(scenario, wind=replace(scenario.wind, turbulence_enabled=False))
 
 
+#: Receiver plants of ``--receiver``: JSBSim; the NumPy model in the scenario's wind or in calm
+#: air; the NumPy model's linearisation at trim (tracking_probe.LinearisedPlant) in calm air.
+RECEIVERS = ("jsbsim", "numpy", "numpy_calm", "linear_calm")
+
+
+def receiver_factory(kind: str) -> Any:
+    """The ``run_docking(receiver_plant=...)`` factory of a ``--receiver`` name (None: JSBSim)."""
+    from refuel_core.wind import CalmAir
+    from refuel_sim_node.numpy_plant import NumpyPlant
+
+    from refuel_ampc_node.tracking_probe import LinearisedPlant
+
+    if kind == "jsbsim":
+        return None
+    if kind == "numpy":
+        return lambda aircraft, params, wind: NumpyPlant(aircraft, params, wind)
+    if kind == "numpy_calm":
+        return lambda aircraft, params, wind: NumpyPlant(aircraft, params, CalmAir())
+    if kind == "linear_calm":
+        return lambda aircraft, params, wind: LinearisedPlant(aircraft, params, CalmAir())
+    raise ValueError(f"unknown receiver {kind!r}; one of {RECEIVERS}")
+
+
 def diagnose_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
-                  clairvoyant: bool, steady_drogue: bool = False) -> dict[str, float]:
+                  clairvoyant: bool, steady_drogue: bool = False,
+                  receiver: str = "jsbsim") -> dict[str, float]:
     """One run; metrics, terminal tracking RMS and (shipped predictor) 1 s prediction RMS.
-    ``steady_drogue``: the hose flies without turbulence (see the module docstring)."""
+    ``steady_drogue``: the hose flies without turbulence (see the module docstring);
+    ``receiver``: one of :data:`RECEIVERS`."""
     from refuel_bringup.evaluation import compute_metrics
     from refuel_bringup.inprocess import run_docking
 
@@ -145,7 +171,8 @@ def diagnose_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
     hose_world = steady_drogue_scenario(seeded) if steady_drogue else None
     record = record_drogue(seeded if hose_world is None else hose_world)
     ctrl = DiagnosticController(params, record if clairvoyant else None)
-    result = run_docking(seeded, ctrl, hose_scenario=hose_world)
+    result = run_docking(seeded, ctrl, hose_scenario=hose_world,
+                         receiver_plant=receiver_factory(receiver))
     m = compute_metrics(result.trace)
     tr = result.trace
     t_end = tr.crossing_t_s if math.isfinite(tr.crossing_t_s) else float(tr.t_s[-1])
@@ -179,6 +206,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--mode", choices=["shipped", "clairvoyant", "both", "steady"],
                     default="both", help="steady: the drogue hangs still (hose without "
                     "turbulence), the receiver flies in the gusts, clairvoyant predictor")
+    ap.add_argument("--receiver", choices=RECEIVERS, default="jsbsim",
+                    help="receiver plant (numpy_calm / linear_calm: the receiver flies in calm "
+                    "air while the hose flies in the scenario's wind)")
     ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
                     help="AMPC parameter override (repeatable)")
     ap.add_argument("-s", "--scenario-param", action="append", default=[],
@@ -193,7 +223,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     params = build_params(None, args.param, scenario)
     modes = ["shipped", "clairvoyant"] if args.mode == "both" else [args.mode]
     for mode in modes:
-        rows = [diagnose_seed(scenario, params, s, mode != "shipped", mode == "steady")
+        rows = [diagnose_seed(scenario, params, s, mode != "shipped", mode == "steady",
+                              args.receiver)
                 for s in range(args.first_seed, args.first_seed + args.seeds)]
         keys = list(rows[0].keys())
         print(f"--- predictor: {mode}")

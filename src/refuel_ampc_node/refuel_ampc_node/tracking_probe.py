@@ -80,7 +80,7 @@ class LinearisedPlant(NumpyPlant):
             k4 = f(x + dt_s * k3)
             return np.asarray(x + dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
 
-        self.model.step_rk4 = step_rk4  # type: ignore[method-assign]
+        self.model.step_rk4 = step_rk4  # type: ignore[method-assign, assignment]
         return state
 
 

@@ -27,7 +27,7 @@ from refuel_core.scenario import MissionPhase, ScenarioParams
 from refuel_drogue_node.drogue_sim import build_hose_drogue
 from refuel_drogue_node.hose_params import HoseDrogueParams
 from refuel_msgs_py import convert, from_time_msg, to_time_msg
-from refuel_sim_node.receiver_sim import ReceiverSimulation
+from refuel_sim_node.receiver_sim import PlantFactory, ReceiverSimulation
 
 from refuel_bringup.evaluation import BREAKAWAY_SOURCE, RunTrace
 from refuel_bringup.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
@@ -65,10 +65,11 @@ def run_docking(
     controller: Controller,
     hose_params: HoseDrogueParams | None = None,
     hose_scenario: ScenarioParams | None = None,
+    receiver_plant: PlantFactory | None = None,
 ) -> InProcessResult:
-    """Fly one run of ``scenario`` with ``controller`` in the docking phase (``hose_scenario``:
-    see :func:`run_mission`)."""
-    return run_mission(scenario, controller, None, hose_params, hose_scenario)
+    """Fly one run of ``scenario`` with ``controller`` in the docking phase (``hose_scenario``,
+    ``receiver_plant``: see :func:`run_mission`)."""
+    return run_mission(scenario, controller, None, hose_params, hose_scenario, receiver_plant)
 
 
 def run_mission(
@@ -77,8 +78,12 @@ def run_mission(
     rendezvous: Controller | None = None,
     hose_params: HoseDrogueParams | None = None,
     hose_scenario: ScenarioParams | None = None,
+    receiver_plant: PlantFactory | None = None,
 ) -> InProcessResult:
     """Fly one run: the docking phase alone, or (phase FULL) rendezvous then docking.
+
+    ``receiver_plant`` (diagnostics only) builds another receiver plant than JSBSim
+    (:class:`~refuel_sim_node.receiver_sim.ReceiverSimulation`).
 
     ``hose_scenario`` (diagnostics only) flies the hose-drogue in another scenario's world (for
     example the same one without turbulence, so that the drogue hangs steady while the receiver
@@ -97,7 +102,7 @@ def run_mission(
     guards = {docking.name: ControllerGuard(docking, NEUTRAL_COMMAND)}
     if full and rendezvous is not None:
         guards[rendezvous.name] = ControllerGuard(rendezvous, NEUTRAL_COMMAND)
-    with ReceiverSimulation(scenario) as sim:
+    with ReceiverSimulation(scenario, plant_factory=receiver_plant) as sim:
         drogue0 = wire_drogue(hose.state(), 0)
         if drogue0 is None:
             raise RuntimeError("initial drogue state is not finite")

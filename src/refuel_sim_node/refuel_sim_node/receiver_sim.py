@@ -8,7 +8,9 @@ the two give the same trajectory for the same seed.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -28,6 +30,10 @@ FloatArray = npt.NDArray[np.float64]
 PLACEMENT_ITERATIONS = 2
 
 
+#: Builds a plant from (aircraft, plant parameters, wind source).
+PlantFactory = Callable[[ReceiverParams, PlantParams, Any], Any]
+
+
 class ReceiverSimulation:
     """JSBSim receiver in the scenario's wind; a context manager (``close`` is idempotent)."""
 
@@ -36,14 +42,19 @@ class ReceiverSimulation:
         scenario: ScenarioParams,
         plant: PlantParams | None = None,
         aircraft: ReceiverParams = RECEIVER,
+        plant_factory: PlantFactory | None = None,
     ) -> None:
+        """``plant_factory(aircraft, plant_params, wind)`` builds another plant with the
+        :class:`JSBSimPlant` interface (diagnostics: the NumPy model or its linearisation);
+        None: JSBSim."""
         self.scenario = scenario
         self.tanker: TankerTrack = scenario.tanker()
         self.wind: CompositeWind = build_wind_field(scenario.wind, self.tanker)
         base = plant if plant is not None else PlantParams()
         self.plant_params = replace(base, control_period_s=scenario.control_period_s)
         self.aircraft = aircraft
-        self.plant = JSBSimPlant(aircraft, self.plant_params, self.wind)
+        factory: PlantFactory = JSBSimPlant if plant_factory is None else plant_factory
+        self.plant = factory(aircraft, self.plant_params, self.wind)
         self.step_index = 0
         self.placed = False
 
