@@ -24,11 +24,10 @@ from refuel_sim_node.numpy_plant import NumpyPlant
 #: six, not a selection.
 SEEDS = range(6)
 CAPTURE_RADIUS_M = 0.3
-#: Successes required of the six runs. Measured with the shipped config (40 s limit): seeds 0-7
-#: all dock (miss 0.06-0.21 m), but over seeds 0-49 only 40 of 50 do (miss p95 0.40 m: the
-#: misses land just outside the 0.3 m lock-on tolerance, inside the 0.41 m basket), so the test
-#: asks for 5 of 6 and pins every other property.
-MIN_SUCCESSES = 5
+#: Successes required of the six runs. Measured with the shipped (second) configuration over
+#: seeds 0-49 (40 s limit): 50 of 50 dock, miss median 0.064 m, p95 0.146 m (the first
+#: configuration docked 40 of 50, so this test asked for 5 of 6 then).
+MIN_SUCCESSES = 6
 #: AARD basket radius [m] (DESIGN §7): no run may miss the basket itself.
 BASKET_RADIUS_M = 0.41
 
