@@ -305,6 +305,11 @@ class AmpcController:
                 return self._hold(ControllerStatus.INVALID_INPUT, "not reset; non-finite input")
         if not (receiver.is_finite() and drogue.is_finite()):
             self.rejected_inputs += 1
+            # The held command is this tick's command: the next one is rate-limited from it.
+            if (math.isfinite(receiver.t_s) and self._t_last_tick_s is not None
+                    and receiver.t_s > self._t_last_tick_s):
+                self._tick_dt_s = min(receiver.t_s - self._t_last_tick_s, self.params.dt_s)
+                self._t_last_tick_s = float(receiver.t_s)
             return self._hold(ControllerStatus.INVALID_INPUT, "non-finite receiver/drogue state")
         # In a full mission this controller computes through the whole rendezvous (so that it is
         # warm at the handover), but a plan, closure profile and observer started 50 m out are
@@ -490,6 +495,10 @@ class AmpcController:
                             + TIME_EPS_S))
         u_cmd = self._u_from + frac * (self._u_to - self._u_from)
         rate_step = self.du_max / self.params.dt_s * self._tick_dt_s
+        if self._t_last_tick_s is not None:
+            # After a held tick the time-based ramp is a tick ahead of the command last sent:
+            # never move faster than the rate limit from it (it catches up within the period).
+            u_cmd = np.clip(u_cmd, self._u_out - rate_step, self._u_out + rate_step)
         beyond = bool(
             np.any(u_cmd > self.u_max + SATURATION_TOLERANCE)
             or np.any(u_cmd < self.u_min - SATURATION_TOLERANCE)
