@@ -34,8 +34,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 from refuel_core.constants import G0_MPS2
-from refuel_core.params import ParameterError
 from refuel_core.frames import ned_to_tanker
+from refuel_core.params import ParameterError
 from refuel_core.records import (
     ActuatorCommand,
     AircraftState,

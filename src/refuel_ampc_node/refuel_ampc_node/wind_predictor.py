@@ -21,7 +21,8 @@ m_d = 30, m_w = 10). Velocities over the horizon are central differences of the 
 positions. The wind enters through its increments, so a steady wind (a crosswind, another
 wake, calm air) shifts nothing: on held-out records the increments predict as well as the
 absolute wind at 0.5-1 s (1 s: 0.188 / 0.236 m against 0.187 / 0.240 m) and a little worse at
-2 s (0.67 / 0.75 m against 0.62 / 0.73 m). Until the history is full the predictor answers with its fallback (the increment-AR
+2 s (0.67 / 0.75 m against 0.62 / 0.73 m). Until the history is full the predictor answers
+with its fallback (the increment-AR
 predictor), so a cold start is never worse than the shipped one.
 
 Identification data: the scenario's hose-drogue flown alone (with the bow wave off it does not
