@@ -5,7 +5,7 @@ Why: the turbulence is a frozen field in the air mass (DESIGN §3), so the gust 
 hose now is the gust the receiver, metres behind, measures a few hundredths of a second later.
 A predictor of the drogue from its own past alone cannot know the gust that drives it; one that
 is also told the receiver's wind can. On held-out records its 1 s error drops from 0.26 / 0.43 m
-(lateral / vertical, the shipped increment-AR) to about 0.18 / 0.23 m (package README).
+(lateral / vertical, the increment-AR) to about 0.19 / 0.24 m (package README).
 
 Model (a direct multi-step ARX, one least-squares fit per look-ahead: Ljung, *System
 Identification*, 2nd ed., §7.3; direct rather than iterated because the errors of an iterated
@@ -22,8 +22,8 @@ positions. The wind enters through its increments, so a steady wind (a crosswind
 wake, calm air) shifts nothing: on held-out records the increments predict as well as the
 absolute wind at 0.5-1 s (1 s: 0.188 / 0.236 m against 0.187 / 0.240 m) and a little worse at
 2 s (0.67 / 0.75 m against 0.62 / 0.73 m). Until the history is full the predictor answers
-with its fallback (the increment-AR
-predictor), so a cold start is never worse than the shipped one.
+with its fallback (the increment-AR predictor), so a cold start is no worse than the first
+configuration's predictor.
 
 Identification data: the scenario's hose-drogue flown alone (with the bow wave off it does not
 depend on the receiver) on tuning seeds, with the wind sampled from the scenario's own field at
