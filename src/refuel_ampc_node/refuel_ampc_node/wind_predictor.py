@@ -4,7 +4,7 @@ wind_arx``), and its identification: ``python -m refuel_ampc_node.wind_predictor
 Why: the turbulence is a frozen field in the air mass (DESIGN §3), so the gust that swings the
 hose now is the gust the receiver, metres behind, measures a few hundredths of a second later.
 A predictor of the drogue from its own past alone cannot know the gust that drives it; one that
-is also told the receiver's wind can. On held-out records its 1 s error drops from 0.26 / 0.43 m
+is also told the receiver's wind can. On held-out records its 1 s error drops from 0.26 / 0.49 m
 (lateral / vertical, the increment-AR) to about 0.19 / 0.24 m (package README).
 
 Model (a direct multi-step ARX, one least-squares fit per look-ahead: Ljung, *System
