@@ -8,7 +8,7 @@ ampc_node:
     np_steps: 20                   # paper Table 1
     nc_steps: 5                    # paper Table 1
     observer_lambda: 0.9
-    q_position: [4.0, 4.0, 4.0]
+    q_position: [4.0, 32.0, 32.0]     # lateral/vertical 32: stable with the successive linearisation (README)
     q_velocity: [0.5, 0.5, 0.5]
     q_body: [0.0, 0.05, 0.0, 10.0, 1.0, 10.0, 300.0, 50.0, 0.0, 0.0]
     r_increment: [50.0, 15.0, 50.0, 5.0]   # aileron 15: fewer breakaways (README, tuning seeds)
