@@ -5,7 +5,7 @@ In-process (the graph runs the same cores and message conversion; test_mission_g
 two agree). The test checks the chain, not a success rate. With the v5 policy and the AMPC's
 second configuration (wind-ARX predictor, successive linearisation, bank feedforward), over
 scenario seeds 0-29 (``refuel montecarlo full --controllers ampc --seeds 30``) the probe crosses
-the capture plane in all 30 runs and docks (radius and closure window) in 21, seed 0 (flown
+the capture plane in all 30 runs and docks (radius and closure window) in 26, seed 0 (flown
 here) among them; with the first configuration it docked in 7 (seed 3 among them, which now
 misses by 0.36 m). Before the AMPC restarted at the handover
 (``AmpcParams.restart_arm_range_m``) the chain docked in none.
