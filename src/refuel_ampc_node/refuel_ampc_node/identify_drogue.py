@@ -26,6 +26,8 @@ from refuel_ampc_node.reference import DroguePredictor, IncrementArDroguePredict
 
 FloatArray = npt.NDArray[np.float64]
 
+#: First tuning seed: seeds 0-49 are the evaluation's, so no identification or tuning uses them.
+MIN_TUNING_SEED = 1000
 #: Samples skipped at the start of each record [s]: the hose settles from its initial shape.
 SETTLE_S = 2.0
 #: Look-ahead times at which the held-out error is reported [s].
@@ -47,6 +49,15 @@ def sampled_positions(scenario: ScenarioParams, seed: int, dt_s: float) -> Float
     rel = pos - pos[0] - np.outer(t - t[0], v_mean)
     keep = t - t[0] >= SETTLE_S
     return ned_to_tanker(rel[keep], scenario.tanker_track_rad)
+
+
+def refuses_evaluation_seeds(first_seed: int) -> bool:
+    """True (and a line on stderr) when a tuning command would start below MIN_TUNING_SEED."""
+    if first_seed < MIN_TUNING_SEED:
+        print(f"use tuning seeds >= {MIN_TUNING_SEED} (0-49 are the evaluation's)",
+              file=sys.stderr)
+        return True
+    return False
 
 
 def fit_increment_ar(records: Sequence[FloatArray], order: int) -> FloatArray:
@@ -90,8 +101,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--test-seeds", type=int, default=8)
     ap.add_argument("--order", type=int, default=7)
     args = ap.parse_args(argv)
-    if args.first_seed < 1000:
-        print("use tuning seeds >= 1000 (0-49 are the evaluation's)", file=sys.stderr)
+    if refuses_evaluation_seeds(args.first_seed):
         return 2
     from refuel_bringup.scenarios import load_scenario
 

@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-#: First tuning seed (the evaluation uses 0-49; the drogue identification 1000-1015).
-MIN_TUNING_SEED = 1000
+from refuel_ampc_node.identify_drogue import MIN_TUNING_SEED, refuses_evaluation_seeds
+
 #: Weight of a breakaway against a success in the score.
 BREAKAWAY_PENALTY = 0.5
 
@@ -158,9 +158,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="stop drawing after this many minutes (the confirmation still runs)")
     ap.add_argument("--out", type=Path, default=Path("ampc_tune"))
     args = ap.parse_args(argv)
-    if args.first_seed < MIN_TUNING_SEED:
-        print(f"use tuning seeds >= {MIN_TUNING_SEED} (0-49 are the evaluation's)",
-              file=sys.stderr)
+    if refuses_evaluation_seeds(args.first_seed):
         return 2
     from refuel_ampc_node.params import AmpcParams
 

@@ -264,8 +264,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--test-seeds", type=int, default=8)
     ap.add_argument("--out", type=Path, default=DEFAULT_FILE)
     args = ap.parse_args(argv)
-    if args.first_seed < 1000:
-        print("use tuning seeds >= 1000 (0-49 are the evaluation's)", file=sys.stderr)
+    from refuel_ampc_node.identify_drogue import refuses_evaluation_seeds
+
+    if refuses_evaluation_seeds(args.first_seed):
         return 2
     from refuel_bringup.scenarios import load_scenario
 
