@@ -200,6 +200,9 @@ class AmpcController:
         #: Output columns of the bank and the lateral body velocity (None without a weight).
         self._bank_output = self._output_column(bank_state)
         self._dv_output = self._output_column(int(IDX_VEL.start or 0) + 1)
+        #: Horizon steps linearised again (ltv_points evenly spaced, step 0 excluded).
+        self._ltv_steps = frozenset(round(k * p.np_steps / (p.ltv_points + 1))
+                                    for k in range(1, p.ltv_points + 1))
         self.last_diagnostics: AmpcDiagnostics | None = None
         self.rejected_inputs = 0
         #: Cycles of this run slower than dt_s (wall clock; reported, never acted on).
@@ -378,7 +381,7 @@ class AmpcController:
         shifted = np.zeros((p.np_steps, nu))
         shifted[: plan.shape[0] - 1] = plan[1:]
         d_hat = self.observer.d_hat
-        points = {round(k * p.np_steps / (p.ltv_points + 1)) for k in range(1, p.ltv_points + 1)}
+        points = self._ltv_steps
         models: list[DiscreteLinearModel] = []
         current = lin
         x, u = x_err.copy(), u_prev_dev.copy()
