@@ -6,7 +6,8 @@
 * Non-finite data gives a NON_FINITE status, never an exception; wrong sizes raise.
 * The controller with the shipped 6 points keeps every command inside the magnitude and rate
   limits over random states, also on the tick after a poisoned record it held through (before
-  the fix that tick moved two ticks' worth: 120°/s).
+  the fix that tick moved two ticks' worth: 120°/s); each QP it solves is predicted by Np
+  models, this cycle's own one first and a fresh linearisation at each of the 6 steps.
 * Parameters: ltv_points below np_steps and not with the terminal weight, naming the field.
 """
 
@@ -107,7 +108,16 @@ def test_shipped_controller_commands_stay_in_limits_over_random_states() -> None
     drogue = DrogueState(base.t_s, base.probe_tip_ned_m + np.array([8.0, 0.0, 0.0]), v_nom)
     ctrl.reset(base, drogue)
     prev = None
-    saw_horizon = False
+    horizons: list[tuple[object, list[object]]] = []
+    solve = ctrl.optimiser.step
+
+    def spy(model, *args, **kwargs):  # type: ignore[no-untyped-def]
+        horizon = kwargs.get("horizon", args[-1] if len(args) >= 7 else None)
+        if horizon is not None:
+            horizons.append((model, list(horizon)))
+        return solve(model, *args, **kwargs)
+
+    ctrl.optimiser.step = spy  # type: ignore[method-assign]
     for k in range(600):
         t = base.t_s + 0.02 * (k + 1)
         jitter = rng.normal(size=3) * np.array([0.5, 0.5, 0.5])
@@ -128,8 +138,13 @@ def test_shipped_controller_commands_stay_in_limits_over_random_states() -> None
         if prev is not None:
             assert np.all(np.abs(cmd[:3] - prev[:3]) <= ctrl.du_max[:3] / 5.0 + 1e-9)
         prev = cmd
-        saw_horizon = saw_horizon or ctrl.optimiser.plan is not None
-    assert saw_horizon
+    assert len(horizons) > 50
+    steps = sorted(ctrl._ltv_steps)
+    assert len(steps) == 6
+    for model, horizon in horizons:
+        assert len(horizon) == params.np_steps and horizon[0] is model
+        changes = [i for i in range(1, len(horizon)) if horizon[i] is not horizon[i - 1]]
+        assert changes == steps
 
 
 def test_ltv_parameters_are_validated() -> None:

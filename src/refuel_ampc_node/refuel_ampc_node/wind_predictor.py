@@ -48,6 +48,8 @@ import numpy.typing as npt
 from refuel_core.frames import ned_to_tanker, tanker_to_ned
 from refuel_core.scenario import ScenarioParams
 
+from refuel_ampc_node.reference import IncrementArDroguePredictor
+
 FloatArray = npt.NDArray[np.float64]
 
 #: Packaged coefficients (identified on tuning seeds 1100-1139 of the paper scenario).
@@ -146,7 +148,7 @@ class WindArxDroguePredictor:
     :meth:`observe_wind`). ``fallback`` answers until the history is full."""
 
     def __init__(self, model: WindArxModel, dt_s: float, horizon_steps: int,
-                 max_excursion_m: float, fallback: object) -> None:
+                 max_excursion_m: float, fallback: IncrementArDroguePredictor) -> None:
         if abs(model.dt_s - dt_s) > 1e-9 or model.np_steps != horizon_steps:
             raise ValueError(f"wind-ARX model is for dt {model.dt_s} s / {model.np_steps} steps,"
                              f" the controller runs {dt_s} s / {horizon_steps}")
@@ -165,11 +167,11 @@ class WindArxDroguePredictor:
         self._increments.clear()
         self._winds.clear()
         self._last = None
-        self.fallback.reset(vel_rel_m)  # type: ignore[attr-defined]
+        self.fallback.reset(vel_rel_m)
 
     def observe(self, pos_rel_m: FloatArray, vel_rel_mps: FloatArray) -> None:
         """One cycle's drogue position (3,) [m] and velocity (3,) relative to the station."""
-        self.fallback.observe(pos_rel_m, vel_rel_mps)  # type: ignore[attr-defined]
+        self.fallback.observe(pos_rel_m, vel_rel_mps)
         pos = np.asarray(pos_rel_m, dtype=float)
         if not np.all(np.isfinite(pos)):
             self.rejected += 1
@@ -196,7 +198,7 @@ class WindArxDroguePredictor:
                 horizon_s: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Positions and velocities (H, 3) at ``horizon_s`` (H,) = dt, 2 dt, ... [s]."""
         if not self.ready:
-            return self.fallback.predict(pos_rel_m, horizon_s)  # type: ignore[attr-defined]
+            return self.fallback.predict(pos_rel_m, horizon_s)
         h = len(horizon_s)
         phi = regressor(list(self._increments), np.diff(np.array(self._winds), axis=0))
         disp = (phi @ self.model.theta).reshape(-1, 3)[:h]
