@@ -22,6 +22,7 @@ from refuel_ampc_node.linear_model import (
     InputHold,
     discretise,
     expm_small,
+    expm_small_many,
     finite_difference_jacobians,
 )
 from refuel_ampc_node.prediction_model import IDX_TIP, DockingPredictionModel, wrap_pi
@@ -216,22 +217,69 @@ def test_zoh_predicts_better_than_euler() -> None:
 
 
 def test_combined_tip_kinematics_equal_the_separate_functions() -> None:
-    """The one-pass form the prediction model uses gives the same R, velocity and partials."""
+    """The one-pass, batched form the prediction model uses gives, row by row, the same R,
+    velocity and partials as the separate per-state functions."""
     rng = np.random.default_rng(7)
     tip = np.array([4.8, 0.45, -0.65])
-    for _ in range(50):
-        e = rng.uniform(-1.5, 1.5, size=3)
-        v = np.array([120.0, 0.0, 5.0]) + rng.normal(size=3)
-        w = rng.normal(size=3) * 0.3
-        kin = tip_kinematics(e, v, w, tip)
+    n = 50
+    euler = rng.uniform(-1.5, 1.5, size=(n, 3))
+    vel = np.array([120.0, 0.0, 5.0]) + rng.normal(size=(n, 3))
+    rates = rng.normal(size=(n, 3)) * 0.3
+    kin = tip_kinematics(euler, vel, rates, tip)
+    assert kin.r.shape == (n, 3, 3) and kin.velocity_ned_mps.shape == (n, 3)
+    for k in range(n):
+        e, v, w = euler[k], vel[k], rates[k]
         r_ref, partials_ref = dcm_and_partials(e)
         r_fast, partials_fast = dcm_and_partials_fast(e)
         np.testing.assert_allclose(r_fast, r_ref, atol=1e-15)
         np.testing.assert_allclose(partials_fast, partials_ref, atol=1e-15)
         d_vel, d_rates, d_euler = tip_velocity_jacobians(e, v, w, tip)
-        np.testing.assert_allclose(kin.velocity_ned_mps, tip_velocity_ned(e, v, w, tip),
+        np.testing.assert_allclose(kin.velocity_ned_mps[k], tip_velocity_ned(e, v, w, tip),
                                    rtol=1e-13)
-        np.testing.assert_allclose(kin.d_vel, d_vel, atol=1e-15)
-        np.testing.assert_allclose(kin.d_rates, d_rates, atol=1e-14)
-        np.testing.assert_allclose(kin.d_euler, d_euler, atol=1e-12)
-        np.testing.assert_allclose(kin.d_offset_euler, tip_offset_jacobian(e, tip), atol=1e-14)
+        np.testing.assert_allclose(kin.d_vel[k], d_vel, atol=1e-15)
+        np.testing.assert_allclose(kin.d_rates[k], d_rates, atol=1e-14)
+        np.testing.assert_allclose(kin.d_euler[k], d_euler, atol=1e-12)
+        np.testing.assert_allclose(kin.d_offset_euler[k], tip_offset_jacobian(e, tip),
+                                   atol=1e-14)
+
+
+def test_expm_of_a_stack_equals_one_call_per_matrix() -> None:
+    """Each matrix of a stack keeps its own squarings: the values equal separate calls exactly
+    even when the norms (and so the squarings) differ across the stack."""
+    rng = np.random.default_rng(11)
+    stack = rng.normal(size=(6, 9, 9)) * np.array([0.01, 0.3, 1.0, 3.0, 10.0, 0.0])[:, None, None]
+    many = expm_small_many(stack)
+    for k in range(len(stack)):
+        np.testing.assert_array_equal(many[k], expm_small(stack[k]))
+        np.testing.assert_allclose(many[k], scipy.linalg.expm(stack[k]), rtol=1e-10,
+                                   atol=1e-12 * np.abs(many[k]).max())
+
+
+@pytest.mark.parametrize("discretisation", [Discretisation.EULER, Discretisation.ZOH])
+def test_batched_linearisation_equals_one_point_at_a_time(
+        discretisation: Discretisation) -> None:
+    """linearise_many at seven scattered operating points gives the models of seven separate
+    linearise calls (the controller's successive linearisation relies on it)."""
+    rng = np.random.default_rng(5)
+    model = DockingPredictionModel(dt_s=0.1, discretisation=discretisation, affine=True,
+                                   hold=InputHold.RAMP)
+    op = model.operating_point
+    p_nom = op.x_trim[6:9] + np.array([-10.0, 0.5, 0.3])
+    x_err = rng.normal(size=(7, 13)) * np.array(
+        [1, 1, 1, .05, .05, .05, .1, .05, .1, .02, 3, 1, 1])
+    x_plant = np.array([model.plant_state(x, p_nom) for x in x_err])
+    u_abs = op.u_trim + rng.normal(size=(7, 4)) * np.array([0.05, 0.05, 0.05, 0.1])
+    wind = np.array([1.0, -2.0, 0.5])
+    x_plant[3, 0] = math.nan  # one poisoned point: flagged alone, the others unaffected
+    with np.errstate(invalid="ignore"):
+        batch = model.linearise_many(x_plant, x_err, u_abs, wind)
+    assert len(batch.models) == 7
+    assert batch.finite.tolist() == [m.is_finite() for m in batch.models]
+    assert batch.finite.tolist() == [True, True, True, False, True, True, True]
+    for k, batched in enumerate(batch.models):
+        if k == 3:
+            continue
+        single = model.linearise(x_plant[k], x_err[k], u_abs[k], wind)
+        for name in ("a", "b", "c", "w", "b_delta", "y_offset"):
+            np.testing.assert_allclose(getattr(batched, name), getattr(single, name),
+                                       rtol=1e-12, atol=1e-14, err_msg=name)

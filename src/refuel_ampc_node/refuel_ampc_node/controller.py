@@ -382,21 +382,30 @@ class AmpcController:
         shifted[: plan.shape[0] - 1] = plan[1:]
         d_hat = self.observer.d_hat
         points = self._ltv_steps
-        models: list[DiscreteLinearModel] = []
-        current = lin
+        # Roll out first (on this cycle's model only), then linearise at all points in one
+        # batched call: the same models as one call per point, at the cost of about one.
         x, u = x_err.copy(), u_prev_dev.copy()
+        x_errs, u_abs, x_plants = [], [], []
         for i in range(p.np_steps):
             if i in points:
-                t_i = t + i * p.dt_s
-                x_plant = self.model.plant_state(x, self.nominal_station_ned_m(t_i))
-                candidate = self.model.linearise(x_plant, x, self.model.input_absolute(u), wind)
-                if not candidate.is_finite():
-                    return None
-                current = candidate
-            models.append(current)
+                x_errs.append(x)
+                u_abs.append(self.model.input_absolute(u))
+                x_plants.append(self.model.plant_state(x, self.nominal_station_ned_m(
+                    t + i * p.dt_s)))
             du = shifted[i]
             u = u + du
             x = lin.one_step(x, u, du) + d_hat
+        batch = self.model.linearise_many(np.array(x_plants), np.array(x_errs),
+                                          np.array(u_abs), wind)
+        if not bool(np.all(batch.finite)):
+            return None
+        models: list[DiscreteLinearModel] = []
+        current = lin
+        point_models = iter(batch.models)
+        for i in range(p.np_steps):
+            if i in points:
+                current = next(point_models)
+            models.append(current)
         return models
 
     def _coordinated_bank_rad(self, d_pos: FloatArray, pos: FloatArray) -> FloatArray:

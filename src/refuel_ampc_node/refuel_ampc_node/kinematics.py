@@ -9,7 +9,6 @@ and Omega the body rates.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,35 +52,44 @@ def dcm_and_partials(euler_rad: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def dcm_and_partials_fast(euler_rad: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Same values as :func:`dcm_and_partials`, written out element by element (one cycle of
-    the MPC calls this once; the matrix products of the general form cost about 40 us)."""
-    cf, sf = math.cos(float(euler_rad[0])), math.sin(float(euler_rad[0]))
-    ct, st = math.cos(float(euler_rad[1])), math.sin(float(euler_rad[1]))
-    cp, sp = math.cos(float(euler_rad[2])), math.sin(float(euler_rad[2]))
-    # One array from one flat list (R, dR/dphi, dR/dtheta, dR/dpsi, row-major): a single
-    # allocation instead of four nested-list conversions and a stack.
-    flat = np.array([
-        cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,
-        sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,
+    """Same values as :func:`dcm_and_partials`, written out element by element
+    (:func:`dcm_and_partials_many` of one attitude)."""
+    r, partials = dcm_and_partials_many(np.asarray(euler_rad, dtype=float).reshape(1, 3))
+    return r[0], partials[0]
+
+
+def dcm_and_partials_many(euler_rad: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """R (k, 3, 3) and dR/d(phi, theta, psi) (k, 3, 3, 3) of k attitudes (k, 3) [rad], element
+    by element (the matrix products of the general form cost about 40 us per attitude)."""
+    cf, sf = np.cos(euler_rad[:, 0]), np.sin(euler_rad[:, 0])
+    ct, st = np.cos(euler_rad[:, 1]), np.sin(euler_rad[:, 1])
+    cp, sp = np.cos(euler_rad[:, 2]), np.sin(euler_rad[:, 2])
+    zero = np.zeros_like(cf)
+    cp_st, sp_st = cp * st, sp * st
+    # One array from one list (R, dR/dphi, dR/dtheta, dR/dpsi, row-major): one allocation.
+    flat = np.stack([
+        cp * ct, cp_st * sf - sp * cf, cp_st * cf + sp * sf,
+        sp * ct, sp_st * sf + cp * cf, sp_st * cf - cp * sf,
         -st, ct * sf, ct * cf,
-        0.0, cp * st * cf + sp * sf, -cp * st * sf + sp * cf,
-        0.0, sp * st * cf - cp * sf, -sp * st * sf - cp * cf,
-        0.0, ct * cf, -ct * sf,
-        -cp * st, cp * ct * sf, cp * ct * cf,
-        -sp * st, sp * ct * sf, sp * ct * cf,
+        zero, cp_st * cf + sp * sf, -cp_st * sf + sp * cf,
+        zero, sp_st * cf - cp * sf, -sp_st * sf - cp * cf,
+        zero, ct * cf, -ct * sf,
+        -cp_st, cp * ct * sf, cp * ct * cf,
+        -sp_st, sp * ct * sf, sp * ct * cf,
         -ct, -st * sf, -st * cf,
-        -sp * ct, -sp * st * sf - cp * cf, -sp * st * cf + cp * sf,
-        cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,
-        0.0, 0.0, 0.0,
-    ]).reshape(4, 3, 3)
-    return flat[0], flat[1:]
+        -sp * ct, -sp_st * sf - cp * cf, -sp_st * cf + cp * sf,
+        cp * ct, cp_st * sf - sp * cf, cp_st * cf + sp * sf,
+        zero, zero, zero,
+    ], axis=1).reshape(-1, 4, 3, 3)
+    return flat[:, 0], flat[:, 1:]
 
 
 @dataclass(frozen=True)
 class TipKinematics:
-    """Everything the prediction model needs of the probe tip at one state: the rotation R
-    (3, 3), the tip's NED velocity (3,) [m/s], the velocity's partials with respect to V, Omega
-    and the Euler angles (each (3, 3)) and the partial of the NED offset R r (3, 3)."""
+    """Everything the prediction model needs of the probe tip at k states: the rotation R
+    (k, 3, 3), the tip's NED velocity (k, 3) [m/s], the velocity's partials with respect to V,
+    Omega and the Euler angles (each (k, 3, 3)) and the partial of the NED offset R r
+    (k, 3, 3)."""
 
     r: FloatArray
     velocity_ned_mps: FloatArray
@@ -93,16 +101,18 @@ class TipKinematics:
 
 def tip_kinematics(euler_rad: FloatArray, vel_body_mps: FloatArray,
                    rates_body_radps: FloatArray, tip_body_m: FloatArray) -> TipKinematics:
-    """:class:`TipKinematics` from one evaluation of R and its partials."""
-    r, partials = dcm_and_partials_fast(euler_rad)
-    w, t = rates_body_radps, tip_body_m
-    # V + Omega x r written out (np.cross costs more than the whole product here).
-    s = np.array([vel_body_mps[0] + w[1] * t[2] - w[2] * t[1],
-                  vel_body_mps[1] + w[2] * t[0] - w[0] * t[2],
-                  vel_body_mps[2] + w[0] * t[1] - w[1] * t[0]])
+    """:class:`TipKinematics` of k states from one evaluation of R and its partials: Euler
+    angles, body velocities and body rates each (k, 3); the tip's body offset (3,) [m]."""
+    r, partials = dcm_and_partials_many(euler_rad)
+    # V + Omega x r = V - [r]x Omega, (k, 3) (np.cross costs more than the product here).
+    skew_tip = skew(tip_body_m)
+    s = vel_body_mps - rates_body_radps @ skew_tip.T
+    # dR/d(angle a) s for all a at once: (k, 3, 3, 3) @ (k, 1, 3, 1) -> (k, 3 angles, 3 rows).
+    d_euler = (partials @ s[:, None, :, None])[..., 0]
+    d_offset = partials @ tip_body_m
     return TipKinematics(
-        r=r, velocity_ned_mps=r @ s, d_vel=r, d_rates=-r @ skew(tip_body_m),
-        d_euler=(partials @ s).T, d_offset_euler=(partials @ tip_body_m).T,
+        r=r, velocity_ned_mps=(r @ s[:, :, None])[..., 0], d_vel=r, d_rates=-r @ skew_tip,
+        d_euler=np.swapaxes(d_euler, 1, 2), d_offset_euler=np.swapaxes(d_offset, 1, 2),
     )
 
 

@@ -8,6 +8,7 @@ Shapes: x (n,), u (m,), A (n, n), B (n, m).
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -23,6 +24,13 @@ FloatArray = npt.NDArray[np.float64]
 #: a matrix, twenty-five years later", SIAM Review 45(1), 2003, §3 and §8).
 EXPM_SCALED_NORM = 0.5
 EXPM_TAYLOR_ORDER = 12
+#: Paterson-Stockmeyer block size for the order-12 polynomial: powers A^1..A^4 and three Horner
+#: steps in A^4, five matrix products instead of twelve (Higham, *Functions of Matrices*, SIAM
+#: 2008, §4.2).
+EXPM_PS_BLOCK = 4
+_EXPM_TAYLOR = np.array([1.0 / math.factorial(j) for j in range(EXPM_TAYLOR_ORDER + 1)])
+#: Row i: the coefficients c_{4i}..c_{4i+3} of block B_i.
+_EXPM_PS_TABLE = _EXPM_TAYLOR[:EXPM_TAYLOR_ORDER].reshape(-1, EXPM_PS_BLOCK)
 
 #: Central-difference step relative to max(1, |x_i|): the cube root of float64 epsilon
 #: balances truncation (O(h^2)) against round-off (O(eps/h)) (Nocedal and Wright, *Numerical
@@ -121,23 +129,48 @@ def finite_difference_jacobians(
 
 
 def expm_small(m: FloatArray) -> FloatArray:
-    """Matrix exponential of a small square matrix by scaling and squaring with a Taylor series.
+    """Matrix exponential of a small square matrix (n, n) by scaling and squaring with a Taylor
+    series (:func:`expm_small_many` of one matrix).
 
     Used instead of ``scipy.linalg.expm`` because, on these 2-core machines, SciPy's bundled
     multithreaded OpenBLAS turns each 21 x 21 exponential into about 8 ms of thread hand-over
     (measured; 0.04 ms single-threaded), which alone would break the 2 ms cycle budget. Accuracy:
     see :data:`EXPM_SCALED_NORM`; ``tests/test_ampc_linearisation.py`` checks it against SciPy.
     """
-    norm = float(np.max(np.sum(np.abs(m), axis=0))) if m.size else 0.0
-    squarings = max(0, int(np.ceil(np.log2(norm / EXPM_SCALED_NORM)))) if norm > 0.0 else 0
-    scaled = m / (2.0**squarings)
-    result = np.eye(m.shape[0])
-    term = np.eye(m.shape[0])
-    for k in range(1, EXPM_TAYLOR_ORDER + 1):
-        term = term @ scaled / k
-        result = result + term
-    for _ in range(squarings):
-        result = result @ result
+    return expm_small_many(np.asarray(m, dtype=float)[None])[0]
+
+
+def expm_small_many(m: FloatArray) -> FloatArray:
+    """Matrix exponentials (k, n, n) of a stack of k small square matrices (k, n, n).
+
+    Each matrix gets its own number of squarings (those of one matrix alone, so a stack gives
+    the same values as one call per matrix); the Taylor terms and squarings run as stacked
+    matrix products, one interpreter round trip for the whole stack."""
+    k, n = m.shape[0], m.shape[-1]
+    if n == 0 or k == 0:
+        return np.broadcast_to(np.eye(n), m.shape).copy()
+    norms = np.abs(m).sum(axis=1).max(axis=1)
+    squarings = np.zeros(k, dtype=int)
+    positive = norms > EXPM_SCALED_NORM
+    squarings[positive] = np.ceil(np.log2(norms[positive] / EXPM_SCALED_NORM))
+    scaled = m / (2.0 ** squarings)[:, None, None]
+    a2 = scaled @ scaled
+    powers = np.stack([np.broadcast_to(np.eye(n), m.shape), scaled, a2, a2 @ scaled])
+    a4 = a2 @ a2
+    # sum_j c_j A^j = B_0 + A^4 (B_1 + A^4 (B_2 + A^4 c_12 I)), B_i = sum_{l<4} c_{4i+l} A^l:
+    # all B_i in one product of the coefficient table with the stacked powers.
+    blocks = (_EXPM_PS_TABLE @ powers.reshape(EXPM_PS_BLOCK, -1)).reshape(
+        (-1,) + m.shape)
+    result = blocks[-1] + _EXPM_TAYLOR[EXPM_TAYLOR_ORDER] * a4
+    for block in blocks[-2::-1]:
+        result = block + a4 @ result
+    most = int(squarings.max())
+    if int(squarings.min()) == most:
+        for _ in range(most):
+            result = result @ result
+        return result
+    for done in range(most):
+        result = np.where((squarings > done)[:, None, None], result @ result, result)
     return result
 
 
@@ -156,24 +189,38 @@ def discretise(
     (Franklin, Powell and Workman, §6.3.2, triangle hold); the offset rides along as one more
     held column of the same exponential.
     """
-    n, m = b_c.shape
+    n = b_c.shape[0]
     w_col = np.zeros(n) if offset is None else np.asarray(offset, dtype=float)
+    a, b, b_delta, w = discretise_many(
+        np.asarray(a_c, dtype=float)[None], np.asarray(b_c, dtype=float)[None], dt_s, method,
+        hold, w_col[None])
+    return a[0], b[0], b_delta[0], w[0]
+
+
+def discretise_many(
+    a_c: FloatArray, b_c: FloatArray, dt_s: float, method: Discretisation,
+    hold: InputHold, offset: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """:func:`discretise` of k models at once: a_c (k, n, n), b_c (k, n, m), offset (k, n);
+    returns A (k, n, n), B (k, n, m), B_delta (k, n, m), w (k, n)."""
+    k, n, m = b_c.shape
     if method is Discretisation.EULER:
         b = dt_s * b_c
-        b_delta = -0.5 * b if hold is InputHold.RAMP else np.zeros((n, m))
-        return np.eye(n) + dt_s * a_c, b, b_delta, dt_s * w_col
+        b_delta = -0.5 * b if hold is InputHold.RAMP else np.zeros((k, n, m))
+        return np.eye(n)[None] + dt_s * a_c, b, b_delta, dt_s * offset
     ramp = hold is InputHold.RAMP
     size = n + m + (m if ramp else 0) + 1
-    block = np.zeros((size, size))
-    block[:n, :n] = a_c * dt_s
-    block[:n, n:n + m] = b_c * dt_s
+    block = np.zeros((k, size, size))
+    block[:, :n, :n] = a_c * dt_s
+    block[:, :n, n:n + m] = b_c * dt_s
     if ramp:
-        block[n:n + m, n + m:n + 2 * m] = np.eye(m) * dt_s
-    block[:n, -1] = w_col * dt_s
-    phi = expm_small(block)
-    gamma0 = phi[:n, n:n + m]
-    b_delta = phi[:n, n + m:n + 2 * m] / dt_s - gamma0 if ramp else np.zeros((n, m))
-    return phi[:n, :n], gamma0, b_delta, phi[:n, -1]
+        block[:, n:n + m, n + m:n + 2 * m] = np.eye(m) * dt_s
+    block[:, :n, -1] = offset * dt_s
+    phi = expm_small_many(block)
+    gamma0 = phi[:, :n, n:n + m]
+    b_delta = (phi[:, :n, n + m:n + 2 * m] / dt_s - gamma0 if ramp
+               else np.zeros((k, n, m)))
+    return phi[:, :n, :n], gamma0, b_delta, phi[:, :n, -1]
 
 
 def discrete_lqr_gain(

@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -68,7 +69,7 @@ from refuel_ampc_node.linear_model import (
     DiscreteLinearModel,
     Discretisation,
     InputHold,
-    discretise,
+    discretise_many,
 )
 
 FloatArray = npt.NDArray[np.float64]
@@ -110,6 +111,14 @@ class OperatingPoint:
     u_trim: FloatArray
     v_nom_ned_mps: FloatArray
     trim: TrimPoint
+
+
+class ModelBatch(NamedTuple):
+    """k discrete models of one batched linearisation and, per model, whether all its entries
+    are finite (k,) (the same as each model's ``is_finite()``, checked once for the batch)."""
+
+    models: list[DiscreteLinearModel]
+    finite: npt.NDArray[np.bool_]
 
 
 class DockingPredictionModel:
@@ -234,30 +243,39 @@ class DockingPredictionModel:
         self, x_plant: FloatArray, u_abs: FloatArray, wind_ned_mps: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(A_c (13, 13), B_c (13, 4), f_err (13,)) of the error dynamics at a plant state."""
-        lin = self.plant.linearize(x_plant, u_abs, wind_ned_mps)
-        a_p, b_p = lin.a, lin.b
+        a, b, f = self.continuous_jacobians_many(x_plant[None], u_abs[None], wind_ned_mps)
+        return a[0], b[0], f[0]
+
+    def continuous_jacobians_many(
+        self, x_plant: FloatArray, u_abs: FloatArray, wind_ned_mps: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(A_c (k, 13, 13), B_c (k, 13, 4), f_err (k, 13)) at k plant states (k, 13) with
+        inputs (k, 4) in one wind (3,) NED [m/s]: one batched complex-step evaluation."""
+        xdot, a_p, b_p = self.plant.linearize_many(x_plant, u_abs, wind_ned_mps)
+        k = x_plant.shape[0]
         n_body = N_ERROR_STATES - 3
         col_scale = 1.0 / self._scale  # d(plant body col)/d(error col)
-        a = np.zeros((N_ERROR_STATES, N_ERROR_STATES))
-        rows = a_p[_BODY_PLANT_ROWS]  # (10, 13) plant columns
-        a[:n_body, :n_body] = (
-            self._scale[:, None] * rows[:, _BODY_PLANT_ROWS] * col_scale[None, :])
+        a = np.zeros((k, N_ERROR_STATES, N_ERROR_STATES))
+        rows = a_p[:, _BODY_PLANT_ROWS]  # (k, 10, 13) plant columns
+        a[:, :n_body, :n_body] = (
+            self._scale[None, :, None] * rows[:, :, _BODY_PLANT_ROWS] * col_scale[None, None, :])
         # CG position = p_nom + T^T e - R(Theta) r_tip: the density's (tiny) dependence on height.
-        d_pos = self._scale[:, None] * rows[:, _POS_PLANT_ROWS]
-        a[:n_body, IDX_TIP] = d_pos @ self._t_tanker_to_ned
+        d_pos = self._scale[None, :, None] * rows[:, :, _POS_PLANT_ROWS]
+        a[:, :n_body, IDX_TIP] = d_pos @ self._t_tanker_to_ned
         # One evaluation of R(Theta) and its partials serves all tip rows (the separate
         # tip_velocity_jacobians / tip_offset_jacobian give the same values, tested).
-        kin = tip_kinematics(x_plant[_EULER_PLANT], x_plant[0:3], x_plant[3:6], self.tip_body_m)
-        a[:n_body, IDX_EULER] -= d_pos @ kin.d_offset_euler
+        kin = tip_kinematics(x_plant[:, _EULER_PLANT], x_plant[:, 0:3], x_plant[:, 3:6],
+                             self.tip_body_m)
+        a[:, :n_body, IDX_EULER] -= d_pos @ kin.d_offset_euler
         t = self._t_ned_to_tanker
-        a[IDX_TIP, IDX_VEL] = t @ kin.d_vel
-        a[IDX_TIP, IDX_RATES] = t @ kin.d_rates
-        a[IDX_TIP, IDX_EULER] = t @ kin.d_euler
-        b = np.zeros((N_ERROR_STATES, N_INPUTS))
-        b[:n_body] = self._scale[:, None] * b_p[_BODY_PLANT_ROWS]
-        f = np.empty(N_ERROR_STATES)
-        f[:n_body] = lin.xdot[_BODY_PLANT_ROWS] * self._scale
-        f[IDX_TIP] = t @ (kin.velocity_ned_mps - self.operating_point.v_nom_ned_mps)
+        a[:, IDX_TIP, IDX_VEL] = t @ kin.d_vel
+        a[:, IDX_TIP, IDX_RATES] = t @ kin.d_rates
+        a[:, IDX_TIP, IDX_EULER] = t @ kin.d_euler
+        b = np.zeros((k, N_ERROR_STATES, N_INPUTS))
+        b[:, :n_body] = self._scale[None, :, None] * b_p[:, _BODY_PLANT_ROWS]
+        f = np.empty((k, N_ERROR_STATES))
+        f[:, :n_body] = xdot[:, _BODY_PLANT_ROWS] * self._scale
+        f[:, IDX_TIP] = (kin.velocity_ned_mps - self.operating_point.v_nom_ned_mps) @ t.T
         return a, b, f
 
     def linearise(
@@ -269,19 +287,47 @@ class DockingPredictionModel:
     ) -> DiscreteLinearModel:
         """The discrete prediction model at the operating point (plant state x_plant (13,) whose
         error state is x_err (13,), previous input u_abs (4,), wind at the CG (3,) NED)."""
-        a_c, b_c, f = self.continuous_jacobians(x_plant, u_abs, wind_ned_mps)
-        c = self._c_pos.copy()
-        c[3:6] = a_c[IDX_TIP]
+        return self.linearise_many(x_plant[None], x_err[None], u_abs[None],
+                                   wind_ned_mps).models[0]
+
+    def linearise_many(
+        self,
+        x_plant: FloatArray,
+        x_err: FloatArray,
+        u_abs: FloatArray,
+        wind_ned_mps: FloatArray,
+    ) -> ModelBatch:
+        """:meth:`linearise` at k points at once: plant states (k, 13), their error states
+        (k, 13), inputs (k, 4), one wind (3,) NED [m/s]; k models and their finiteness, batched
+        end to end (the successive linearisation's cost is the interpreter's per-call overhead,
+        not the arithmetic)."""
+        a_c, b_c, f = self.continuous_jacobians_many(x_plant, u_abs, wind_ned_mps)
+        k = x_plant.shape[0]
+        a_tip = a_c[:, IDX_TIP]  # (k, 3, 13)
         # The tip velocity output is nonlinear in the state (R(Theta) (V + Omega x r)):
         # linearised at x_k it is C_v x + (e'(x_k) - C_v x_k), exact at the current point in
         # either model form (away from trim the offset is large: with psi = 20° the true
         # e'_X is -7 m/s where C_v x alone gives -14 m/s).
-        y_offset = np.zeros(self.n_outputs)
-        y_offset[3:6] = f[IDX_TIP] - a_c[IDX_TIP] @ x_err
-        offset = (f - a_c @ x_err - b_c @ self.input_deviation(u_abs)) if self.affine else None
-        a, b, b_delta, w = discretise(a_c, b_c, self.dt_s, self.discretisation, self.hold,
-                                      offset)
-        return DiscreteLinearModel(a, b, c, w, self.dt_s, b_delta, y_offset)
+        y_offset = np.zeros((k, self.n_outputs))
+        a_x = (a_c @ x_err[:, :, None])[..., 0]  # A_c x_k, (k, 13)
+        y_offset[:, 3:6] = f[:, IDX_TIP] - a_x[:, IDX_TIP]
+        if self.affine:
+            u_dev = u_abs - self.operating_point.u_trim
+            offset = f - a_x - (b_c @ u_dev[:, :, None])[..., 0]
+        else:
+            offset = np.zeros((k, N_ERROR_STATES))
+        a, b, b_delta, w = discretise_many(a_c, b_c, self.dt_s, self.discretisation, self.hold,
+                                           offset)
+        finite = (np.isfinite(a).all(axis=(1, 2)) & np.isfinite(b).all(axis=(1, 2))
+                  & np.isfinite(b_delta).all(axis=(1, 2)) & np.isfinite(w).all(axis=1)
+                  & np.isfinite(a_tip).all(axis=(1, 2)) & np.isfinite(y_offset).all(axis=1))
+        models = []
+        for i in range(k):
+            c = self._c_pos.copy()
+            c[3:6] = a_tip[i]
+            models.append(DiscreteLinearModel(a[i], b[i], c, w[i], self.dt_s, b_delta[i],
+                                              y_offset[i]))
+        return ModelBatch(models, np.asarray(finite, dtype=bool))
 
     def trim_model(self) -> DiscreteLinearModel:
         """The prediction model at trim in calm air (the LQR fallback's first design point)."""

@@ -324,20 +324,42 @@ class RigidBodyModel:
         wake_p_radps: float = 0.0,
     ) -> Linearization:
         """f(x, u), A = df/dx (13, 13) and B = df/du (13, 4) by complex step, in one evaluation."""
-        x0 = np.asarray(x, dtype=float).reshape(N_STATES)
-        u0 = np.asarray(u, dtype=float).reshape(N_INPUTS)
-        z = np.concatenate([x0, u0])[None, :] + self._seed_rows
-        k = N_STATES + N_INPUTS
+        xdot, a, b = self.linearize_many(
+            np.asarray(x, dtype=float).reshape(1, N_STATES),
+            np.asarray(u, dtype=float).reshape(1, N_INPUTS), wind_ned_mps, wake_p_radps)
+        return Linearization(xdot[0], a[0], b[0])
+
+    def linearize_many(
+        self,
+        x: FloatArray,
+        u: FloatArray,
+        wind_ned_mps: npt.ArrayLike | None = None,
+        wake_p_radps: float = 0.0,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`linearize` at k points in one batched evaluation: x (k, 13), u (k, 4), one
+        uniform wind (3,) NED [m/s] for all; returns xdot (k, 13), A (k, 13, 13), B (k, 13, 4).
+
+        All k x 17 complex-step rows go through one call of the equations: their cost is the
+        interpreter's per-operation overhead, nearly independent of the row count (the MPC's
+        successive linearisation needs seven points per cycle)."""
+        x0 = np.asarray(x, dtype=float)
+        u0 = np.asarray(u, dtype=float)
+        if x0.ndim != 2 or x0.shape[1] != N_STATES or u0.shape != (x0.shape[0], N_INPUTS):
+            raise ValueError(f"x must be (k, {N_STATES}) and u (k, {N_INPUTS}); got "
+                             f"{x0.shape} and {u0.shape}")
+        k_points = x0.shape[0]
+        n_seed = N_STATES + N_INPUTS
+        z = (np.concatenate([x0, u0], axis=1)[:, None, :] + self._seed_rows[None, :, :]).reshape(
+            k_points * n_seed, n_seed)
+        rows = k_points * n_seed
         wind = np.zeros(3) if wind_ned_mps is None else np.asarray(wind_ned_mps, float).reshape(3)
         f = self.derivatives_batch(
-            z[:, :N_STATES], z[:, N_STATES:], np.broadcast_to(wind, (k, 3)),
-            np.full(k, float(wake_p_radps)),
-        )
-        jac = (f.imag / COMPLEX_STEP).T
-        return Linearization(
-            np.ascontiguousarray(f[0].real), np.ascontiguousarray(jac[:, :N_STATES]),
-            np.ascontiguousarray(jac[:, N_STATES:]),
-        )
+            z[:, :N_STATES], z[:, N_STATES:], np.broadcast_to(wind, (rows, 3)),
+            np.full(rows, float(wake_p_radps)),
+        ).reshape(k_points, n_seed, N_STATES)
+        jac = np.swapaxes(f.imag / COMPLEX_STEP, 1, 2)
+        return (np.ascontiguousarray(f[:, 0].real), np.ascontiguousarray(jac[:, :, :N_STATES]),
+                np.ascontiguousarray(jac[:, :, N_STATES:]))
 
     def jacobians(
         self,
