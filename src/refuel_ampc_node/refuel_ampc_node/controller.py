@@ -225,6 +225,8 @@ class AmpcController:
         self._u_to = op.u_trim.copy()
         self._u_out = op.u_trim.copy()
         self._x_prev: FloatArray | None = None
+        #: The Np models of the last cycle's prediction (the next rollout's models), or None.
+        self._prev_models: list[DiscreteLinearModel] | None = None
         self._cycle = 0
         self._status = ControllerStatus.OK
         self._detail = ""
@@ -283,6 +285,7 @@ class AmpcController:
         self._u_to = u0.copy()
         self._u_out = u0.copy()
         self._x_prev = None
+        self._prev_models = None
         self._t_next_s = t0
         self._t_cycle_s = t0
         self._tick_dt_s = p.dt_s
@@ -363,50 +366,78 @@ class AmpcController:
             y_ref[:, self._dv_output] = wind_body_mps[1]
         return y_ref
 
-    def _horizon_models(self, lin: DiscreteLinearModel, x_err: FloatArray, u_prev_dev: FloatArray,
-                        wind: FloatArray, t: float) -> list[DiscreteLinearModel] | None:
-        """Np models for the time-varying prediction (``ltv_points`` > 0), or None (the paper's
-        single model) when there is no previous plan or a linearisation fails.
+    def _linearisation_points(
+        self, x_err: FloatArray, u_prev_dev: FloatArray, t: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        """Where the successive linearisation linearises again: (plant states (L, 13), error
+        states (L, 13), input deviations (L, 4)) at the ``ltv_points`` (L) evenly spaced steps
+        of the previous plan's rollout; None when there is no previous plan.
 
-        The rest of the previous plan (its increments after the one already applied, then
-        held) is rolled out on this cycle's model ``lin`` (with the observer's d_hat); the
-        nonlinear model is linearised again at ``ltv_points`` evenly spaced steps of that
-        rollout, and each linearisation serves the steps up to the next one (real-time
-        iteration: Diehl, Bock and Schloeder 2005)."""
+        The rest of the previous plan (its increments after the one already applied, then held)
+        is rolled out from this cycle's state on the previous cycle's prediction models, shifted
+        by one step, with the observer's d_hat of the previous cycle: the shifted previous
+        solution of real-time iteration (Diehl, Bock and Schloeder 2005). Neither needs this
+        cycle's model, so this cycle's operating point and all L points are linearised in one
+        batched call."""
         plan = self.optimiser.plan
-        p = self.params
-        if plan is None:
+        prev = self._prev_models
+        if plan is None or prev is None:
             return None
+        p = self.params
         nu = plan.shape[1]
         shifted = np.zeros((p.np_steps, nu))
         shifted[: plan.shape[0] - 1] = plan[1:]
         d_hat = self.observer.d_hat
         points = self._ltv_steps
-        # Roll out first (on this cycle's model only), then linearise at all points in one
-        # batched call: the same models as one call per point, at the cost of about one.
+        last = max(points)
         x, u = x_err.copy(), u_prev_dev.copy()
-        x_errs, u_abs, x_plants = [], [], []
-        for i in range(p.np_steps):
+        x_errs, u_devs, x_plants = [], [], []
+        for i in range(last + 1):
             if i in points:
                 x_errs.append(x)
-                u_abs.append(self.model.input_absolute(u))
+                u_devs.append(u)
                 x_plants.append(self.model.plant_state(x, self.nominal_station_ned_m(
                     t + i * p.dt_s)))
             du = shifted[i]
             u = u + du
-            x = lin.one_step(x, u, du) + d_hat
-        batch = self.model.linearise_many(np.array(x_plants), np.array(x_errs),
-                                          np.array(u_abs), wind)
-        if not bool(np.all(batch.finite)):
-            return None
+            x = prev[min(i + 1, p.np_steps - 1)].one_step(x, u, du) + d_hat
+        return np.array(x_plants), np.array(x_errs), np.array(u_devs)
+
+    def _linearise(
+        self, x_plant: FloatArray, x_err: FloatArray, u_prev_abs: FloatArray,
+        wind: FloatArray, t: float,
+    ) -> tuple[DiscreteLinearModel, list[DiscreteLinearModel] | None]:
+        """This cycle's model (at the current state, or trim when ``relinearise`` is off) and
+        the Np models of the time-varying prediction (``ltv_points`` > 0), or None (the paper's
+        single model) when there is no previous plan or a linearisation is not finite. Each
+        point's model serves the steps up to the next point; this cycle's model the first."""
+        p = self.params
+        model = self.model
+        points = (self._linearisation_points(x_err, model.input_deviation(u_prev_abs), t)
+                  if p.ltv_points > 0 else None)
+        own = [x_plant[None]], [x_err[None]], [u_prev_abs[None]]
+        if not p.relinearise:
+            own = [], [], []
+        if points is not None:
+            own[0].append(points[0])
+            own[1].append(points[1])
+            own[2].append(model.input_absolute(points[2]))
+        if not own[0]:
+            return self._trim_model, None
+        batch = model.linearise_many(np.concatenate(own[0]), np.concatenate(own[1]),
+                                     np.concatenate(own[2]), wind)
+        first = 1 if p.relinearise else 0
+        lin = batch.models[0] if p.relinearise else self._trim_model
+        if points is None or not bool(np.all(batch.finite)):
+            return lin, None
         models: list[DiscreteLinearModel] = []
         current = lin
-        point_models = iter(batch.models)
+        point_models = iter(batch.models[first:])
         for i in range(p.np_steps):
-            if i in points:
+            if i in self._ltv_steps:
                 current = next(point_models)
             models.append(current)
-        return models
+        return lin, models
 
     def _coordinated_bank_rad(self, d_pos: FloatArray, pos: FloatArray) -> FloatArray:
         """Bank reference (Np,) [rad] of a coordinated turn following the predicted drogue:
@@ -440,8 +471,7 @@ class AmpcController:
         # u(k-1) is the last command sent; the last period ramped from _u_from to it.
         u_prev_abs = self._u_out.copy()
         du_last = u_prev_abs - self._u_from
-        lin = (model.linearise(x_plant, x_err, u_prev_abs, wind) if p.relinearise
-               else self._trim_model)
+        lin, horizon = self._linearise(x_plant, x_err, u_prev_abs, wind, t)
         lin_s = time.perf_counter() - start
         if self._x_prev is not None:
             # Paper §4.1 with A_k, B_k; the ramp term B_delta du(k-1) and any known w belong to
@@ -458,8 +488,9 @@ class AmpcController:
         x_terminal = np.zeros(N_ERROR_STATES)
         x_terminal[IDX_TIP] = y_ref[-1, 0:3]
         u_prev_dev = model.input_deviation(u_prev_abs)
-        horizon = (self._horizon_models(lin, x_err, u_prev_dev, wind, t)
-                   if p.ltv_points > 0 else None)
+        # What the next cycle rolls the shifted plan out on (a non-finite model: no rollout).
+        self._prev_models = ((horizon if horizon is not None else [lin] * p.np_steps)
+                             if lin.is_finite() else None)
         result = self.optimiser.step(lin, x_err, u_prev_dev, y_ref, self.observer.d_hat, x_target,
                                      x_terminal, horizon)
         u_new = model.input_absolute(result.u)
