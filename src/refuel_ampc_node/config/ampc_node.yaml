@@ -9,9 +9,9 @@ ampc_node:
     nc_steps: 5                    # paper Table 1
     observer_lambda: 0.9
     q_position: [4.0, 32.0, 32.0]     # lateral/vertical 32: stable with the successive linearisation (README)
-    q_velocity: [0.5, 0.5, 0.5]
+    q_velocity: [8.0, 0.5, 0.5]     # closure-speed weight 8: closure inside the window 52 -> 60 of 64 tuning runs (README)
     q_body: [0.0, 0.05, 0.0, 10.0, 1.0, 10.0, 300.0, 50.0, 0.0, 0.0]
-    r_increment: [50.0, 15.0, 50.0, 5.0]   # aileron 15: fewer breakaways (README, tuning seeds)
+    r_increment: [50.0, 15.0, 50.0, 1.0]   # aileron 15: fewer breakaways; throttle 1 (README, tuning seeds)
     solver: clarabel
     solver_max_iterations: 50      # the deterministic limit of each QP
     solver_time_limit_s: 1.0       # wall-clock safety net only (README "Determinism")
@@ -32,7 +32,7 @@ ampc_node:
     drogue_filter_tau_s: 0.3
     drogue_decay_s: 1.0
     discretisation: zoh            # measured better than the paper's Euler (README)
-    throttle_rate_limit_per_s: 2.0
+    throttle_rate_limit_per_s: 4.0   # full range in 0.25 s; the engine's own 1 s lag stays (README)
     use_measured_wind: true
     affine_model: true
     tanker_track_rad: 0.0

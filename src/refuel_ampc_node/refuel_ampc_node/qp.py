@@ -332,15 +332,25 @@ class CondensedQpBuilder:
                     or m.b_delta.shape != (n, self.nu)):
                 raise ValueError("step model shapes do not match the builder")
         with np.errstate(all="ignore"):
-            x_free = np.asarray(x0, dtype=float).copy()
-            g = np.zeros((n, self.nz))
-            y_free = np.empty((self.np_steps, self.ny))
-            theta = np.empty((self.np_steps, self.ny, self.nz))
-            for i, m in enumerate(models):
-                x_free = m.a @ x_free + m.b @ u_prev + m.w
-                g = m.a @ g + m.b @ self._held_selector[i] + m.b_delta @ self._step_selector[i]
-                y_free[i] = m.c @ x_free + m.y_offset
-                theta[i] = m.c @ g
+            a = np.stack([m.a for m in models])
+            c = np.stack([m.c for m in models])
+            b = np.stack([m.b for m in models])
+            # Everything that does not depend on the recursion, for all steps at once: the
+            # free response's input (Np, n) and the sensitivity's (Np, n, nz).
+            rhs = np.empty((self.np_steps, n, 1 + self.nz))
+            rhs[:, :, 0] = b @ u_prev + np.stack([m.w for m in models])
+            rhs[:, :, 1:] = (b @ self._held_selector
+                             + np.stack([m.b_delta for m in models]) @ self._step_selector)
+            # One product per step carries [x_free | G] together.
+            states = np.empty((self.np_steps, n, 1 + self.nz))
+            z = np.zeros((n, 1 + self.nz))
+            z[:, 0] = x0
+            for i in range(self.np_steps):
+                z = a[i] @ z + rhs[i]
+                states[i] = z
+            outputs = c @ states  # (Np, ny, 1 + nz)
+            y_free = outputs[:, :, 0] + np.stack([m.y_offset for m in models])
+            theta = outputs[:, :, 1:]
             theta_flat = theta.reshape(self.np_steps * self.ny, self.nz)
             if not (np.all(np.isfinite(y_free)) and np.all(np.isfinite(theta_flat))
                     and np.all(np.isfinite(y_ref)) and np.all(np.isfinite(u_prev))):
