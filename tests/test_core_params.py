@@ -99,3 +99,28 @@ def test_parse_override_reads_yaml_values() -> None:
 def test_describe_lists_nested_fields() -> None:
     names = [row[0] for row in describe(Outer)]
     assert "wind.sigma_mps" in names and "dt_s" in names
+
+
+def test_parameter_error_survives_pickling_to_a_parent_process() -> None:
+    """A worker's configuration error reaches the parent whole (a pool pickles exceptions; an
+    error that cannot be rebuilt turns into a BrokenProcessPool that names nothing)."""
+    import pickle
+
+    err = ParameterError("np_steps", "must match the predictor's 20 steps")
+    back = pickle.loads(pickle.dumps(err))
+    assert isinstance(back, ParameterError)
+    assert (back.name, back.problem, str(back)) == (err.name, err.problem, str(err))
+
+
+def test_parameter_error_from_a_pool_worker_names_the_field() -> None:
+    """End to end through a real process pool: the parent sees the ParameterError itself."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        future = pool.submit(_raise_parameter_error, "drogue_wind_arx_file")
+        with pytest.raises(ParameterError, match="drogue_wind_arx_file"):
+            future.result(timeout=60)
+
+
+def _raise_parameter_error(name: str) -> None:
+    raise ParameterError(name, "raised in a worker")

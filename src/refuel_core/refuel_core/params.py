@@ -50,6 +50,11 @@ class ParameterError(ValueError):
         self.name = name
         self.problem = problem
 
+    def __reduce__(self) -> tuple[type[ParameterError], tuple[str, str]]:
+        # Rebuilt from (name, problem), not from the formatted message alone: an error raised in a
+        # worker process (a Monte Carlo pool) must reach the parent intact, not as a broken pool.
+        return (type(self), (self.name, self.problem))
+
 
 def param(
     default: Any,
