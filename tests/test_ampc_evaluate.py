@@ -28,17 +28,18 @@ def _metrics(success: bool, miss: float, closure: float, breakaway: str = "") ->
     )
 
 
-def _record(seed: int, metrics: DockingMetrics, fallbacks: int, p99: float) -> RunRecord:
+def _record(seed: int, metrics: DockingMetrics, fallbacks: int, p99: float,
+            wave_offs: int = 0) -> RunRecord:
     t = np.linspace(0.0, 1.0, 5)
     return RunRecord(RunResult(seed, "ampc", metrics), 0.2 * (seed + 1), fallbacks, p99, seed,
-                     t, np.zeros((5, 3)))
+                     t, np.zeros((5, 3)), wave_offs=wave_offs)
 
 
 def test_summary_matches_the_shared_one_and_adds_the_ampc_figures() -> None:
     records = [
         _record(0, _metrics(True, 0.1, 0.9), 0, 1.5),
-        _record(1, _metrics(True, 0.2, 1.1), 2, 2.5),
-        _record(2, _metrics(False, 0.9, 1.3), 0, 1.0),
+        _record(1, _metrics(True, 0.2, 1.1), 2, 2.5, wave_offs=2),
+        _record(2, _metrics(False, 0.9, 1.3), 0, 1.0, wave_offs=1),
         _record(3, _metrics(False, math.nan, math.nan, "lateral_error_too_large"), 1, 3.0),
     ]
     s = summarise(records)
@@ -53,7 +54,9 @@ def test_summary_matches_the_shared_one_and_adds_the_ampc_figures() -> None:
     assert s["fallback_cycles"] == 3
     assert s["deadline_misses"] == 0 + 1 + 2 + 3
     assert s["cycle_p99_ms_max"] == 3.0
+    assert (s["wave_offs"], s["runs_with_wave_off"]) == (3, 2)
     assert math.isclose(s["rmse_x_m"], np.mean([0.2, 0.4, 0.6, 0.8]))
     assert breakaway_reasons(records) == {"lateral_error_too_large": 1}
     text = format_summary(s, "default", breakaway_reasons(records))
     assert "2/4 = 50.0 %" in text and "lateral_error_too_large: 1" in text
+    assert "wave-offs         3 in 2 runs" in text

@@ -18,6 +18,7 @@ from refuel_ampc_node.reference import (
     ClosureProfile,
     DroguePredictor,
     IncrementArDroguePredictor,
+    WaveOff,
 )
 from refuel_core.params import ParameterError
 
@@ -129,6 +130,86 @@ def test_closure_planner_holds_in_the_gate_until_aligned() -> None:
     plan.reset(0.0, -0.9, 1.0)
     plan.update(DT, radial_error_m=5.0)
     assert not plan.holding and plan.speed_mps == pytest.approx(1.0)
+
+
+def test_wave_off_backs_the_plan_off_and_approaches_again_through_the_gate() -> None:
+    """Misaligned inside the wave-off range: the plan turns back to the stand-off distance; there
+    the gate holds it until aligned; aligned, it closes again and crosses (one wave-off)."""
+    wave = WaveOff(range_m=1.0, radius_m=0.3, back_to_m=3.2, speed_mps=0.5, accel_mps2=2.0)
+    plan = ClosurePlanner(1.0, 0.5, gate_window_m=(6.0, 3.2), gate_radius_m=0.5, wave_off=wave)
+    plan.reset(0.0, -2.0, 1.0)
+    t = 0.0
+    xs = []
+    for _ in range(30):  # 3 s, aligned: it reaches the wave-off range at full closure speed
+        t += DT
+        plan.update(t, radial_error_m=0.1)
+        xs.append(plan.position_now_m)
+    assert plan.wave_offs == 0 and xs[-1] > -1.0
+    plan.update(t + DT, radial_error_m=0.6)  # the basket swings off the probe
+    t += DT
+    assert plan.waving_off and plan.wave_offs == 1
+    # The horizon turns back at the wave-off's 2 m/s^2 (from 1 m/s: stopped 0.25 m on, backing
+    # off at 0.5 m/s 0.75 s after the wave-off began).
+    horizon_x, horizon_v = plan.horizon(t, t + HORIZON)
+    assert horizon_v[-1] == pytest.approx(-0.5)
+    assert float(np.max(horizon_x)) - plan.position_now_m < 0.25
+    lowest = math.inf
+    for _ in range(200):  # misaligned (0.6 m > gate 0.5 m): back to 3.2 m, then held there
+        t += DT
+        plan.update(t, radial_error_m=0.6)
+        lowest = min(lowest, plan.position_now_m)
+    assert not plan.waving_off and plan.holding
+    assert -3.2 - 0.5 < lowest <= -3.2
+    assert plan.position_now_m < -3.2 + 0.05
+    for _ in range(100):  # aligned: through the gate and across the plane, no second wave-off
+        t += DT
+        plan.update(t, radial_error_m=0.1)
+    assert plan.position_now_m > 0.0 and plan.wave_offs == 1
+    plan.reset(t, -5.0, 0.0)
+    assert plan.wave_offs == 0 and not plan.waving_off
+
+
+def test_wave_off_is_decided_by_the_probe_not_the_plan() -> None:
+    """The probe lags its plan: a misaligned probe 0.8 m behind the drogue starts a wave-off
+    even while the plan is still 2 m out, and a plan inside the range does not when the probe
+    is still 3 m behind."""
+    wave = WaveOff(range_m=1.0, radius_m=0.3, back_to_m=3.2, speed_mps=0.5, accel_mps2=2.0)
+    plan = ClosurePlanner(1.0, 0.5, gate_window_m=(6.0, 3.2), gate_radius_m=0.5, wave_off=wave)
+    plan.reset(0.0, -2.0, 1.0)
+    plan.update(DT, radial_error_m=0.6, x_probe_m=-0.8)
+    assert plan.waving_off
+    plan.reset(0.0, -0.5, 1.0)
+    plan.update(DT, radial_error_m=0.6, x_probe_m=-3.0)
+    assert not plan.waving_off
+    plan.update(2 * DT, radial_error_m=0.6, x_probe_m=math.nan)  # no measurement: the plan's X
+    assert plan.waving_off
+
+
+def test_without_wave_off_the_last_metre_is_committed() -> None:
+    plan = ClosurePlanner(1.0, 0.5, gate_window_m=(6.0, 3.2), gate_radius_m=0.5)
+    plan.reset(0.0, -0.9, 1.0)
+    plan.update(DT, radial_error_m=5.0)
+    assert not plan.waving_off and plan.wave_offs == 0 and plan.speed_mps == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("kwargs", [
+    {"range_m": 0.0, "radius_m": 0.3, "back_to_m": 3.2, "speed_mps": 0.5, "accel_mps2": 2.0},
+    {"range_m": 1.0, "radius_m": -0.3, "back_to_m": 3.2, "speed_mps": 0.5, "accel_mps2": 2.0},
+    {"range_m": 1.0, "radius_m": 0.3, "back_to_m": 0.5, "speed_mps": 0.5, "accel_mps2": 2.0},
+    {"range_m": 1.0, "radius_m": 0.3, "back_to_m": math.inf, "speed_mps": 0.5,
+     "accel_mps2": 2.0},
+    {"range_m": 1.0, "radius_m": 0.3, "back_to_m": 3.2, "speed_mps": 0.0, "accel_mps2": 2.0},
+    {"range_m": 1.0, "radius_m": 0.3, "back_to_m": 3.2, "speed_mps": 0.5, "accel_mps2": 0.0},
+])
+def test_wave_off_is_validated(kwargs: dict[str, float]) -> None:
+    with pytest.raises(ValueError, match="wave-off"):
+        WaveOff(**kwargs)
+
+
+def test_wave_off_parameters_are_validated_naming_the_field() -> None:
+    with pytest.raises(ParameterError, match="wave_off_back_to_m"):
+        AmpcParams(wave_off_range_m=2.0, wave_off_back_to_m=1.5)
+    AmpcParams(wave_off_range_m=0.0, wave_off_back_to_m=0.5)  # off: the stand-off is unused
 
 
 def _increment_ar(coeffs: np.ndarray) -> IncrementArDroguePredictor:

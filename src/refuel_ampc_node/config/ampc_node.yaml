@@ -8,8 +8,8 @@ ampc_node:
     np_steps: 20                   # paper Table 1
     nc_steps: 5                    # paper Table 1
     observer_lambda: 0.9
-    q_position: [4.0, 32.0, 32.0]     # lateral/vertical 32: stable with the successive linearisation (README)
-    q_velocity: [8.0, 0.5, 0.5]     # closure-speed weight 8: closure inside the window 52 -> 60 of 64 tuning runs (README)
+    q_position: [4.0, 64.0, 64.0]     # lateral/vertical 64: stable with the successive linearisation (README)
+    q_velocity: [8.0, 16.0, 16.0]   # closure speed 8, lateral/vertical tip velocity 16 (README, tuning seeds)
     q_body: [0.0, 0.05, 0.0, 10.0, 1.0, 10.0, 300.0, 50.0, 0.0, 0.0]
     r_increment: [50.0, 15.0, 50.0, 1.0]   # aileron 15: fewer breakaways; throttle 1 (README, tuning seeds)
     solver: clarabel
@@ -20,6 +20,11 @@ ampc_node:
     closure_gate_window_m: [6.0, 3.2]   # wait for alignment before the mode switch's 3 m guard range
     closure_gate_radius_m: 0.5
     reference_error_limit_m: [2.0, 2.0, 2.0]
+    wave_off_range_m: 2.0              # go around when the probe is within 2 m and more than
+    wave_off_radius_m: 0.4             # 0.4 m off the drogue's axis; back off to 3.2 m (README)
+    wave_off_back_to_m: 3.2
+    wave_off_speed_mps: 1.0
+    wave_off_accel_mps2: 3.0
     bank_feedforward: true             # coordinated-turn bank of the predicted drogue (README)
     ltv_points: 6                      # successive linearisation along the horizon (README)
     drogue_predictor: wind_arx         # drogue + measured wind, identified offline (README)

@@ -64,6 +64,7 @@ from refuel_ampc_node.reference import (
     ClosurePlanner,
     DroguePredictor,
     IncrementArDroguePredictor,
+    WaveOff,
 )
 from refuel_ampc_node.solvers import make_backend
 from refuel_ampc_node.wind_predictor import DEFAULT_FILE as WIND_ARX_FILE
@@ -231,8 +232,11 @@ class AmpcController:
         self._status = ControllerStatus.OK
         self._detail = ""
         gate = (float(p.closure_gate_window_m[0]), float(p.closure_gate_window_m[1]))
+        wave_off = (WaveOff(p.wave_off_range_m, p.wave_off_radius_m, p.wave_off_back_to_m,
+                            p.wave_off_speed_mps, p.wave_off_accel_mps2)
+                    if p.wave_off_range_m > 0.0 else None)
         self._profile = ClosurePlanner(p.closure_speed_mps, p.closure_accel_mps2, gate,
-                                       p.closure_gate_radius_m)
+                                       p.closure_gate_radius_m, wave_off)
         self._reset_done = False
 
     def _output_column(self, state: int) -> int | None:
@@ -464,7 +468,7 @@ class AmpcController:
         if isinstance(self.predictor, WindArxDroguePredictor):
             self.predictor.observe_wind(ned_to_tanker(receiver.wind_ned_mps, p.tanker_track_rad))
         rel = self.tracking_error_tanker_m(receiver, drogue)
-        self._profile.update(t, float(np.hypot(rel[1], rel[2])))
+        self._profile.update(t, float(np.hypot(rel[1], rel[2])), float(rel[0]))
         x_plant = model.plant_state_from_record(receiver)
         x_err = model.error_state_from_record(receiver, self.nominal_station_ned_m(t))
         wind = receiver.wind_ned_mps if p.use_measured_wind else np.zeros(3)

@@ -70,6 +70,8 @@ class RunRecord:
     t_s: FloatArray
     rel_tanker_m: FloatArray
     crossing_t_s: float = math.nan
+    #: Wave-offs the closure plan flew before the first crossing's outcome (0 without one).
+    wave_offs: int = 0
 
     @property
     def seed(self) -> int:
@@ -116,7 +118,8 @@ def run_seed(scenario: ScenarioParams, params: AmpcParams, seed: int) -> RunReco
         RunResult(seed, controller.name, compute_metrics(trace)),
         _rmse_x_against_plan(controller, trace.t_s, trace.rel_tanker_m, trace.crossing_t_s),
         controller.optimiser.fallbacks, p99, controller.deadline_misses, trace.t_s,
-        trace.rel_tanker_m, trace.crossing_t_s,
+        trace.rel_tanker_m, trace.crossing_t_s, controller.closure_profile.wave_offs
+        if controller.closure_profile is not None else 0,
     )
 
 
@@ -182,6 +185,8 @@ def summarise(records: Sequence[RunRecord]) -> dict[str, float]:
         "breakaways": float(shared.breakaways),
         "fallback_cycles": float(sum(r.fallbacks for r in records)),
         "deadline_misses": float(sum(r.deadline_misses for r in records)),
+        "wave_offs": float(sum(r.wave_offs for r in records)),
+        "runs_with_wave_off": float(sum(r.wave_offs > 0 for r in records)),
         "cycle_p99_ms_max": finite_or_nan(np.max, np.array([r.cycle_p99_ms for r in records])),
     }
 
@@ -214,6 +219,7 @@ def format_summary(summary: dict[str, float], scenario_name: str,
         f"  breakaways        {int(s['breakaways'])} ({why})",
         f"  controller        fallback cycles {int(s['fallback_cycles'])}; cycles slower than "
         f"dt_s {int(s['deadline_misses'])}; worst per-run cycle p99 {s['cycle_p99_ms_max']:.2f} ms",
+        f"  wave-offs         {int(s['wave_offs'])} in {int(s['runs_with_wave_off'])} runs",
     ])
 
 
@@ -228,10 +234,11 @@ def write_outputs(records: Sequence[RunRecord], summary: dict[str, float], out: 
     keys = list(records[0].metrics.keys()) if records else []
     with csv_path.open("w", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["seed", *keys, "fallback_cycles", "cycle_p99_ms", "deadline_misses"])
+        writer.writerow(["seed", *keys, "fallback_cycles", "cycle_p99_ms", "deadline_misses",
+                         "wave_offs"])
         for r in records:
             writer.writerow([r.seed, *(r.metrics[k] for k in keys), r.fallbacks,
-                             f"{r.cycle_p99_ms:.4f}", r.deadline_misses])
+                             f"{r.cycle_p99_ms:.4f}", r.deadline_misses, r.wave_offs])
     plot_campaign({"ampc": [r.result for r in records]}, out / "campaign.png")
     import matplotlib
 

@@ -113,6 +113,18 @@ class AmpcParams:
     closure_gate_radius_m: float = param(
         0.5, "radial error above which the closure holds inside the gate window [m]",
         low=0.01, high=10.0)
+    wave_off_range_m: float = param(
+        0.0, "within this distance behind the drogue a radial error above wave_off_radius_m "
+        "turns the closure plan back [m] (0: no wave-off)", low=0.0, high=10.0)
+    wave_off_radius_m: float = param(0.35, "radial error that starts a wave-off [m]",
+                                     low=0.01, high=10.0)
+    wave_off_back_to_m: float = param(
+        3.2, "distance behind the drogue a wave-off backs off to [m] (> wave_off_range_m)",
+        low=0.01, high=20.0)
+    wave_off_speed_mps: float = param(0.5, "back-off speed of a wave-off [m/s]", low=0.01,
+                                      high=CLOSURE_SPEED_MAX_MPS)
+    wave_off_accel_mps2: float = param(2.0, "the wave-off plan's turn-back acceleration "
+                                       "[m/s^2]", low=0.01, high=20.0)
     reference_error_limit_m: tuple[float, ...] = param(
         [2.0, 1.0, 1.0],
         "largest position error X, Y, Z the reference may ask the MPC to remove [m] "
@@ -180,6 +192,8 @@ class AmpcParams:
         if len(self.closure_gate_window_m) != 2 or (
                 self.closure_gate_window_m[0] < self.closure_gate_window_m[1]):
             raise ParameterError("closure_gate_window_m", "needs [start, end] with start >= end")
+        if self.wave_off_range_m > 0.0 and self.wave_off_back_to_m <= self.wave_off_range_m:
+            raise ParameterError("wave_off_back_to_m", "must exceed wave_off_range_m")
         if not all(v > 0.0 for v in self.r_increment):
             raise ParameterError("r_increment", "elements must be > 0 (P positive definite)")
         if self.nc_steps > self.np_steps:

@@ -58,12 +58,16 @@ drogue, just outside the mode switch's 3 m guard range, where a radial error abo
 breakaway) the plan stops advancing while the probe's radial (Y/Z) error exceeds a gate radius,
 and resumes at the same acceleration once it is aligned; behind and after the window it always
 advances, so the last metres are flown at the closure speed. Y and Z are referenced to the drogue
-(zero offset).
+(zero offset). An optional wave-off (:class:`WaveOff`, a go-around as a receiver pilot flies it
+when the basket moves off the probe in the last metres) turns the plan back when the radial error
+exceeds a wave-off radius within a wave-off range of the plane: it backs off to a stand-off
+distance and approaches again through the gate.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -74,15 +78,40 @@ from refuel_core.closure import ClosureProfile as ClosureProfile
 FloatArray = npt.NDArray[np.float64]
 
 
+@dataclass(frozen=True)
+class WaveOff:
+    """When the closure plan turns back (a go-around in the last metres, see module docstring).
+
+    ``range_m``: within this distance behind the drogue [m] a radial error above ``radius_m``
+    [m] starts a wave-off; the plan then turns at ``accel_mps2`` [m/s^2] (the closure ramp's
+    acceleration would carry it a metre on), backs off at ``speed_mps`` [m/s] to ``back_to_m``
+    behind the drogue [m] (> range_m) and resumes from there, through the gate again."""
+
+    range_m: float
+    radius_m: float
+    back_to_m: float
+    speed_mps: float
+    accel_mps2: float
+
+    def __post_init__(self) -> None:
+        if not (self.range_m > 0.0 and self.radius_m > 0.0 and self.speed_mps > 0.0
+                and self.accel_mps2 > 0.0 and math.isfinite(self.accel_mps2)
+                and self.back_to_m > self.range_m and math.isfinite(self.back_to_m)):
+            raise ValueError(f"wave-off needs positive range, radius and speed and back_to_m > "
+                             f"range_m, got {self!r}")
+
+
 class ClosurePlanner:
     """Gated X plan (see module docstring); the plan's history answers :meth:`position_m`.
 
     ``gate_window_m`` = (start, end) distances behind the drogue [m], start > end >= 0;
-    ``gate_radius_m`` the radial error above which the plan holds inside that window.
+    ``gate_radius_m`` the radial error above which the plan holds inside that window;
+    ``wave_off`` (None: never) when the plan turns back in the last metres.
     """
 
     def __init__(self, closure_speed_mps: float, accel_mps2: float,
-                 gate_window_m: tuple[float, float], gate_radius_m: float) -> None:
+                 gate_window_m: tuple[float, float], gate_radius_m: float,
+                 wave_off: WaveOff | None = None) -> None:
         if not (closure_speed_mps > 0.0 and accel_mps2 > 0.0):
             raise ValueError("closure_speed_mps and accel_mps2 must be positive")
         start, end = gate_window_m
@@ -95,19 +124,39 @@ class ClosurePlanner:
         self.accel_mps2 = accel_mps2
         self.gate_window_m = (float(start), float(end))
         self.gate_radius_m = gate_radius_m
+        self.wave_off = wave_off
         self._t: list[float] = []
         self._x: list[float] = []
         self._v = 0.0
+        self._target = closure_speed_mps
         self.holding = False
+        self.waving_off = False
+        #: Wave-offs started since the last reset.
+        self.wave_offs = 0
 
     def reset(self, t0_s: float, x0_m: float, v0_mps: float) -> None:
         """Start the plan at X = x0 [m] and speed v0 (clipped to 0..V_c) at t0 [s]."""
         self._t = [float(t0_s)]
         self._x = [float(x0_m)]
         self._v = min(max(float(v0_mps), 0.0), self.closure_speed_mps)
+        self._target = self.closure_speed_mps
         self.holding = False
+        self.waving_off = False
+        self.wave_offs = 0
 
-    def _target_speed(self, x_m: float, radial_error_m: float) -> float:
+    def _target_speed(self, x_m: float, radial_error_m: float, x_probe_m: float) -> float:
+        wave = self.wave_off
+        if wave is not None:
+            # Where the probe is, not the plan (the probe lags the plan by up to a metre).
+            if self.waving_off and x_probe_m <= -wave.back_to_m:
+                self.waving_off = False
+            elif (not self.waving_off and x_probe_m >= -wave.range_m
+                  and radial_error_m > wave.radius_m):
+                self.waving_off = True
+                self.wave_offs += 1
+            if self.waving_off:
+                self.holding = False
+                return -wave.speed_mps
         start, end = self.gate_window_m
         in_gate = -start <= x_m <= -end
         self.holding = in_gate and radial_error_m > self.gate_radius_m
@@ -115,24 +164,32 @@ class ClosurePlanner:
 
     def _profile(self, x0: float, v0: float, target: float,
                  tau: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Exact X and X rate after times ``tau`` (>= 0) of accelerating at ``accel_mps2`` from
-        v0 towards ``target`` and holding it (closed form, any array shape)."""
+        """Exact X and X rate after times ``tau`` (>= 0) of accelerating at ``accel_mps2`` (the
+        wave-off's while one is under way) from v0 towards ``target`` and holding it (closed
+        form, any array shape)."""
+        accel = (self.wave_off.accel_mps2 if self.waving_off and self.wave_off is not None
+                 else self.accel_mps2)
         gap = target - v0
         sign = 1.0 if gap >= 0.0 else -1.0
-        t_ramp = abs(gap) / self.accel_mps2
+        t_ramp = abs(gap) / accel
         t1 = np.minimum(tau, t_ramp)
-        v = v0 + sign * self.accel_mps2 * t1
-        x = x0 + v0 * t1 + 0.5 * sign * self.accel_mps2 * t1**2 + target * (tau - t1)
+        v = v0 + sign * accel * t1
+        x = x0 + v0 * t1 + 0.5 * sign * accel * t1**2 + target * (tau - t1)
         return x, v
 
-    def update(self, t_s: float, radial_error_m: float) -> None:
-        """Advance the plan to ``t_s`` [s] given the current radial (Y/Z) error [m]."""
+    def update(self, t_s: float, radial_error_m: float,
+               x_probe_m: float | None = None) -> None:
+        """Advance the plan to ``t_s`` [s] given the current radial (Y/Z) error [m] and the
+        probe's measured X relative to the drogue [m] (negative behind it; None: the plan's X),
+        which decides the wave-off."""
         dt = t_s - self._t[-1]
         if dt <= 0.0:
             return
         x = self._x[-1]
+        probe = x if x_probe_m is None or not math.isfinite(x_probe_m) else float(x_probe_m)
         target = self._target_speed(x, radial_error_m if math.isfinite(radial_error_m)
-                                    else math.inf)
+                                    else math.inf, probe)
+        self._target = target
         x_new, v_new = self._profile(x, self._v, target, np.array(dt))
         self._v = float(v_new)
         self._t.append(float(t_s))
@@ -145,8 +202,8 @@ class ClosurePlanner:
 
     def horizon(self, t_s: float, times_s: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Planned X [m] and X rate [m/s] at future ``times_s`` (H,), the current target speed
-        held (a holding plan stays where it is)."""
-        target = 0.0 if self.holding else self.closure_speed_mps
+        held (a holding plan stays where it is, a wave-off keeps backing off)."""
+        target = self._target
         tau = np.maximum(np.asarray(times_s, dtype=float) - t_s, 0.0)
         return self._profile(self._x[-1], self._v, target, tau)
 
