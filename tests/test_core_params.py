@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-
 from refuel_core.params import ParameterError, describe, load_params, param, parse_override
 
 
@@ -49,7 +48,8 @@ def test_defaults_file_and_overrides_in_order(tmp_path: Path) -> None:
         "/**:\n  ros__parameters:\n    dt_s: 0.05\n"
         "sim_node:\n  ros__parameters:\n    n_links: 30\n    wind: {sigma_mps: 1.5}\n",
     )
-    p = load_params(Outer, "sim_node", params_file=path, overrides=["dt_s:=0.01", "wind.preset:=severe"])
+    p = load_params(Outer, "sim_node", params_file=path,
+                    overrides=["dt_s:=0.01", "wind.preset:=severe"])
     assert p.dt_s == 0.01 and p.n_links == 30 and p.wind.sigma_mps == 1.5
     assert p.wind.preset is Preset.SEVERE and p.offset_m == (1.0, 2.0, 3.0)
     other = load_params(Outer, "other_node", params_file=path)
