@@ -19,7 +19,7 @@ Drogue predictors (stated, DESIGN §4 "from a stated drogue predictor"):
 
   ``decay_s`` -> infinity is constant-velocity extrapolation; a finite value bounds the
   extrapolation of an oscillating drogue to v_f * decay_s.
-* :class:`ArDroguePredictor` (``ar``, default): per tanker axis, an autoregressive model
+* :class:`ArDroguePredictor` (``ar``): per tanker axis, an autoregressive model
   d(k) = sum_{j=1..p} a_j d(k-j) + c of the drogue position sampled once per MPC cycle, fitted
   online by recursive least squares with exponential forgetting (Ljung, *System
   Identification*, 2nd ed., §11.2), iterated Np steps ahead; velocities are the differences of
@@ -33,7 +33,8 @@ Drogue predictors (stated, DESIGN §4 "from a stated drogue predictor"):
   plausible range (``max_excursion_m`` from the current position), it answers with the
   velocity predictor instead.
 
-* :class:`IncrementArDroguePredictor` (``increment_ar``, default): per tanker axis, a *fixed*
+* :class:`IncrementArDroguePredictor` (``increment_ar``, the parameter class's default; the
+  shipped YAML uses ``wind_arx``, :mod:`refuel_ampc_node.wind_predictor`): per tanker axis, a *fixed*
   autoregressive model of the drogue's position increments sampled once per MPC cycle,
   Delta d(k+1) = sum_{j=1..p} b_j Delta d(k+1-j), identified offline by least squares on drogue
   trajectories of tuning seeds (>= 1000) of the paper scenario
