@@ -84,8 +84,11 @@ def _lateral_tracking_rms(feedforward: bool) -> float:
     params = load_ampc_params(overrides=(
         f"bank_feedforward:={'true' if feedforward else 'false'}",
         # The setting the feedforward was measured in (package README): the paper's single
-        # linearisation per cycle, the fixed increment-AR predictor.
+        # linearisation per cycle, the fixed increment-AR predictor and the second
+        # configuration's weights (the shipped, higher ones need the successive linearisation).
         "ltv_points:=0", "drogue_predictor:=increment_ar",
+        "q_position:=[4.0, 32.0, 32.0]", "q_velocity:=[0.5, 0.5, 0.5]",
+        "r_increment:=[50.0, 15.0, 50.0, 5.0]", "throttle_rate_limit_per_s:=2.0",
         # The gate never opens (radius below any error reached): pure tracking behind the target.
         "closure_gate_radius_m:=0.01", "closure_gate_window_m:=[6.0, 5.0]",
     ))

@@ -419,17 +419,21 @@ class AmpcController:
         model = self.model
         points = (self._linearisation_points(x_err, model.input_deviation(u_prev_abs), t)
                   if p.ltv_points > 0 else None)
-        own = [x_plant[None]], [x_err[None]], [u_prev_abs[None]]
-        if not p.relinearise:
-            own = [], [], []
+        # The rows of one batch: this cycle's point (unless the trim model stands in), then the
+        # horizon's points.
+        plants, errors, inputs = [], [], []
+        if p.relinearise:
+            plants.append(x_plant[None])
+            errors.append(x_err[None])
+            inputs.append(u_prev_abs[None])
         if points is not None:
-            own[0].append(points[0])
-            own[1].append(points[1])
-            own[2].append(model.input_absolute(points[2]))
-        if not own[0]:
+            plants.append(points[0])
+            errors.append(points[1])
+            inputs.append(model.input_absolute(points[2]))
+        if not plants:
             return self._trim_model, None
-        batch = model.linearise_many(np.concatenate(own[0]), np.concatenate(own[1]),
-                                     np.concatenate(own[2]), wind)
+        batch = model.linearise_many(np.concatenate(plants), np.concatenate(errors),
+                                     np.concatenate(inputs), wind)
         first = 1 if p.relinearise else 0
         lin = batch.models[0] if p.relinearise else self._trim_model
         if points is None or not bool(np.all(batch.finite)):
