@@ -283,3 +283,25 @@ def test_batched_linearisation_equals_one_point_at_a_time(
         for name in ("a", "b", "c", "w", "b_delta", "y_offset"):
             np.testing.assert_allclose(getattr(batched, name), getattr(single, name),
                                        rtol=1e-12, atol=1e-14, err_msg=name)
+
+
+def test_plant_linearize_many_equals_linearize_and_rejects_bad_shapes() -> None:
+    """The plant's batched complex-step Jacobians equal one call per point (5 points at once)."""
+    model = DockingPredictionModel(dt_s=0.1)
+    plant = model.plant
+    rng = np.random.default_rng(9)
+    op = model.operating_point
+    x = op.x_trim + rng.normal(size=(5, 13)) * np.r_[np.ones(3), 0.05 * np.ones(3), np.ones(3),
+                                                     0.05 * np.ones(3), 50.0]
+    u = op.u_trim + rng.normal(size=(5, 4)) * 0.03
+    wind = np.array([2.0, -1.0, 0.5])
+    xdot, a, b = plant.linearize_many(x, u, wind)
+    for k in range(5):
+        single = plant.linearize(x[k], u[k], wind)
+        np.testing.assert_array_equal(xdot[k], single.xdot)
+        np.testing.assert_array_equal(a[k], single.a)
+        np.testing.assert_array_equal(b[k], single.b)
+    with pytest.raises(ValueError, match=r"\(k, 13\)"):
+        plant.linearize_many(x[0], u[0], wind)
+    with pytest.raises(ValueError, match=r"\(k, 13\)"):
+        plant.linearize_many(x, u[:3], wind)

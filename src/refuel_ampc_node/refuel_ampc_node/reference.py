@@ -98,8 +98,8 @@ class WaveOff:
         if not (self.range_m > 0.0 and self.radius_m > 0.0 and self.speed_mps > 0.0
                 and self.accel_mps2 > 0.0 and math.isfinite(self.accel_mps2)
                 and self.back_to_m > self.range_m and math.isfinite(self.back_to_m)):
-            raise ValueError(f"wave-off needs positive range, radius and speed and back_to_m > "
-                             f"range_m, got {self!r}")
+            raise ValueError(f"wave-off needs positive range, radius, speed and acceleration "
+                             f"and a finite back_to_m > range_m, got {self!r}")
 
 
 class ClosurePlanner:
