@@ -34,8 +34,8 @@ Drogue predictors (stated, DESIGN §4 "from a stated drogue predictor"):
   velocity predictor instead.
 
 * :class:`IncrementArDroguePredictor` (``increment_ar``, the parameter class's default; the
-  shipped YAML uses ``wind_arx``, :mod:`refuel_ampc_node.wind_predictor`): per tanker axis, a *fixed*
-  autoregressive model of the drogue's position increments sampled once per MPC cycle,
+  shipped YAML uses ``wind_arx``, :mod:`refuel_ampc_node.wind_predictor`): per tanker axis, a
+  *fixed* autoregressive model of the drogue's position increments sampled once per MPC cycle,
   Delta d(k+1) = sum_{j=1..p} b_j Delta d(k+1-j), identified offline by least squares on drogue
   trajectories of tuning seeds (>= 1000) of the paper scenario
   (:mod:`refuel_ampc_node.identify_drogue`; coefficients in config/ampc_node.yaml). Modelling

@@ -149,7 +149,8 @@ def _deep_merge(into: dict[str, Any], new: Mapping[str, Any]) -> None:
 
 
 def parse_override(text: str) -> tuple[str, Any]:
-    """Parse one ``name:=value`` override; the value is read as YAML (``1.5``, ``true``, ``[1,2]``)."""
+    """Parse one ``name:=value`` override; the value is read as YAML (``1.5``, ``true``,
+    ``[1,2]``)."""
     if ":=" not in text:
         raise ParameterError(text, "override must have the form name:=value")
     name, raw = text.split(":=", 1)
@@ -185,7 +186,8 @@ def load_params(
     overrides: Sequence[str] = (),
     values: Mapping[str, Any] | None = None,
 ) -> T:
-    """Build and validate ``cls`` from defaults, YAML file(s), a mapping and ``name:=value`` overrides.
+    """Build and validate ``cls`` from defaults, YAML file(s), a mapping and ``name:=value``
+    overrides.
 
     Later sources win: files in order, then ``values``, then ``overrides``.
     """
@@ -200,7 +202,8 @@ def load_params(
     for path in files:
         _deep_merge(merged, read_params_file(path, node_name))
     if values:
-        _deep_merge(merged, _nest(values.items()) if any("." in k for k in values) else dict(values))
+        _deep_merge(merged,
+                    _nest(values.items()) if any("." in k for k in values) else dict(values))
     if overrides:
         _deep_merge(merged, _nest(parse_override(o) for o in overrides))
     return build(cls, merged)
@@ -281,7 +284,8 @@ def _coerce(name: str, hint: Any, value: Any) -> Any:
         if origin is tuple and args and args[-1] is not Ellipsis:
             if len(value) != len(args):
                 raise ParameterError(name, f"expected {len(args)} elements, got {len(value)}")
-            return tuple(_coerce(f"{name}[{i}]", a, v) for i, (a, v) in enumerate(zip(args, value, strict=True)))
+            return tuple(_coerce(f"{name}[{i}]", a, v)
+                         for i, (a, v) in enumerate(zip(args, value, strict=True)))
         elem = args[0] if args else Any
         return tuple(_coerce(f"{name}[{i}]", elem, v) for i, v in enumerate(value))
     if hint is Any:
