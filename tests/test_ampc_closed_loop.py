@@ -24,9 +24,9 @@ from refuel_sim_node.numpy_plant import NumpyPlant
 #: six, not a selection.
 SEEDS = range(6)
 CAPTURE_RADIUS_M = 0.3
-#: Successes required of the six runs. Measured with the shipped (second) configuration over
-#: seeds 0-49 (40 s limit): 50 of 50 dock, miss median 0.064 m, p95 0.146 m (the first
-#: configuration docked 40 of 50, so this test asked for 5 of 6 then).
+#: Successes required of the six runs. Measured with the shipped (fourth) configuration over
+#: seeds 0-49 (40 s limit): 50 of 50 dock, miss median 0.025 m, p95 0.063 m (the second: 50 of
+#: 50, miss median 0.064 m; the first docked 40 of 50, so this test asked for 5 of 6 then).
 MIN_SUCCESSES = 6
 #: AARD basket radius [m] (DESIGN §7): no run may miss the basket itself.
 BASKET_RADIUS_M = 0.41
