@@ -11,7 +11,7 @@ import pytest
 import scipy.linalg
 from refuel_ampc_node.kinematics import (
     dcm_and_partials,
-    dcm_and_partials_fast,
+    dcm_and_partials_many,
     tip_kinematics,
     tip_offset_jacobian,
     tip_velocity_jacobians,
@@ -227,12 +227,12 @@ def test_combined_tip_kinematics_equal_the_separate_functions() -> None:
     rates = rng.normal(size=(n, 3)) * 0.3
     kin = tip_kinematics(euler, vel, rates, tip)
     assert kin.r.shape == (n, 3, 3) and kin.velocity_ned_mps.shape == (n, 3)
+    r_fast, partials_fast = dcm_and_partials_many(euler)
     for k in range(n):
         e, v, w = euler[k], vel[k], rates[k]
         r_ref, partials_ref = dcm_and_partials(e)
-        r_fast, partials_fast = dcm_and_partials_fast(e)
-        np.testing.assert_allclose(r_fast, r_ref, atol=1e-15)
-        np.testing.assert_allclose(partials_fast, partials_ref, atol=1e-15)
+        np.testing.assert_allclose(r_fast[k], r_ref, atol=1e-15)
+        np.testing.assert_allclose(partials_fast[k], partials_ref, atol=1e-15)
         d_vel, d_rates, d_euler = tip_velocity_jacobians(e, v, w, tip)
         np.testing.assert_allclose(kin.velocity_ned_mps[k], tip_velocity_ned(e, v, w, tip),
                                    rtol=1e-13)

@@ -51,13 +51,6 @@ def dcm_and_partials(euler_rad: FloatArray) -> tuple[FloatArray, FloatArray]:
     return r, partials
 
 
-def dcm_and_partials_fast(euler_rad: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Same values as :func:`dcm_and_partials`, written out element by element
-    (:func:`dcm_and_partials_many` of one attitude)."""
-    r, partials = dcm_and_partials_many(np.asarray(euler_rad, dtype=float).reshape(1, 3))
-    return r[0], partials[0]
-
-
 def dcm_and_partials_many(euler_rad: FloatArray) -> tuple[FloatArray, FloatArray]:
     """R (k, 3, 3) and dR/d(phi, theta, psi) (k, 3, 3, 3) of k attitudes (k, 3) [rad], element
     by element (the matrix products of the general form cost about 40 us per attitude)."""
