@@ -25,23 +25,23 @@ JSBSim's definitions: alpha = atan2(w_a, u_a), beta = atan2(v_a, sqrt(u_a^2 + w_
 air-relative body velocity, lift/drag/side force in wind axes (F_body = T_w2b [-D, Y, -L]),
 alphadot = (u_a w_dot - w_a u_dot) / (u_a^2 + w_a^2) from the body accelerations. The alphadot
 lift term makes the force implicit in alphadot; it is solved exactly (a scalar linear equation,
-see :meth:`RigidBodyModel.derivatives_batch`).
+see :func:`refuel_sim_node.rigid_body_equations.state_derivatives`, where the equations are
+written once and compiled).
 
 Wind: a uniform air velocity ``wind_ned_mps`` (3,) [m/s] (the wind at the CG, assumed constant
 over the step) and the wake's equivalent roll rate ``wake_p_radps`` [rad/s]
 (:mod:`refuel_sim_node.wake_coupling`).
 
 Jacobians: :meth:`RigidBodyModel.jacobians` by complex-step differentiation (Squire & Trapp,
-SIAM Review 40(1), 1998): one vectorised evaluation of all 17 perturbed points, exact to machine
-precision (no subtractive cancellation), about 0.1 ms.
+SIAM Review 40(1), 1998): all 17 perturbed points in one compiled loop, exact to machine
+precision (no subtractive cancellation), about 0.01 ms a point.
 """
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -52,6 +52,20 @@ from refuel_core.frames import dcm_body_to_ned
 from refuel_core.records import ActuatorCommand, AircraftState
 
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
+from refuel_sim_node.rigid_body_equations import (
+    N_INPUTS,
+    N_STATES,
+    airframe_constants,
+    compile_kernels,
+    complex_step_jacobians,
+    derivatives_point,
+    derivatives_rows,
+)
+
+# The state and input orders belong to the equations; they are re-exported here, where the rest
+# of the project has always imported them from.
+from refuel_sim_node.rigid_body_equations import InputIndex as InputIndex
+from refuel_sim_node.rigid_body_equations import StateIndex as StateIndex
 
 FloatArray = npt.NDArray[np.float64]
 ComplexArray = npt.NDArray[np.complex128]
@@ -61,47 +75,6 @@ ComplexArray = npt.NDArray[np.complex128]
 COMPLEX_STEP = 1e-30
 
 
-class StateIndex(enum.IntEnum):
-    """Positions in the state vector x (13,)."""
-
-    U = 0
-    V = 1
-    W = 2
-    P = 3
-    Q = 4
-    R = 5
-    NORTH = 6
-    EAST = 7
-    DOWN = 8
-    PHI = 9
-    THETA = 10
-    PSI = 11
-    THRUST = 12
-
-
-class InputIndex(enum.IntEnum):
-    """Positions in the input vector u (4,)."""
-
-    ELEVATOR = 0
-    AILERON = 1
-    RUDDER = 2
-    THROTTLE = 3
-
-
-N_STATES = len(StateIndex)
-N_INPUTS = len(InputIndex)
-
-
-class _ScalarMath:
-    """The four functions the equations need, for Python floats (math has no ``arctan``)."""
-
-    sin = staticmethod(math.sin)
-    cos = staticmethod(math.cos)
-    sqrt = staticmethod(math.sqrt)
-    arctan = staticmethod(math.atan)
-
-
-_SCALAR_MATH = _ScalarMath()
 
 
 class Linearization(NamedTuple):
@@ -160,10 +133,9 @@ class RigidBodyModel:
         m = aircraft.mass
         ixx, iyy, izz, ixz = m.ixx_kgm2, m.iyy_kgm2, m.izz_kgm2, m.ixz_kgm2
         self._inertia = np.array([[ixx, 0.0, -ixz], [0.0, iyy, 0.0], [-ixz, 0.0, izz]])
-        gamma = ixx * izz - ixz * ixz
-        # J^-1 for the x-z symmetric airframe (Stevens & Lewis eq. 1.7-21 coefficients).
-        self._inv_gamma = 1.0 / gamma
-        self._seed_rows = self._complex_seed()
+        self._constants = airframe_constants(aircraft, self.density_kgpm3, self.gravity_mps2)
+        # Compile (or load) the equations' kernels now, not in the first control cycle.
+        compile_kernels(self._constants)
 
     @property
     def inertia_kgm2(self) -> FloatArray:
@@ -179,19 +151,10 @@ class RigidBodyModel:
         wake_p_radps: float = 0.0,
     ) -> FloatArray:
         """x_dot (13,) for state x (13,), input u (4,), uniform wind (3,) NED [m/s]."""
-        xs = np.asarray(x, dtype=float).reshape(N_STATES).tolist()
-        us = np.asarray(u, dtype=float).reshape(N_INPUTS).tolist()
-        wind = [0.0, 0.0, 0.0]
-        if wind_ned_mps is not None:
-            wind = np.asarray(wind_ned_mps, dtype=float).reshape(3).tolist()
-        # Python floats through the math module: the same equations, ~10x faster for one point.
-        ub, vb, wb, p, q, r, north, east, down, phi, theta, psi, thrust = xs
-        de, da, dr, throttle = us
-        wn, we, wd = wind
-        return np.array(self._equations(
-            _SCALAR_MATH, ub, vb, wb, p, q, r, north, east, down, phi, theta, psi, thrust,
-            de, da, dr, throttle, wn, we, wd, float(wake_p_radps),
-        ))
+        wind = np.zeros(3) if wind_ned_mps is None else wind_ned_mps
+        return derivatives_point(self._constants, np.asarray(x, dtype=float).reshape(N_STATES),
+                                 np.asarray(u, dtype=float).reshape(N_INPUTS),
+                                 np.asarray(wind, dtype=float).reshape(3), float(wake_p_radps))
 
     def derivatives_batch(
         self,
@@ -205,117 +168,9 @@ class RigidBodyModel:
         Works on float or complex arrays (complex-step differentiation). Uses only analytic
         operations (no abs, clip or atan2), valid for u_a > 0 (flying forwards through the air).
         """
-        out = self._equations(
-            np, x[:, 0], x[:, 1], x[:, 2], x[:, 3], x[:, 4], x[:, 5], x[:, 6], x[:, 7],
-            x[:, 8], x[:, 9], x[:, 10], x[:, 11], x[:, 12], u[:, 0], u[:, 1], u[:, 2], u[:, 3],
-            wind_ned_mps[:, 0], wind_ned_mps[:, 1], wind_ned_mps[:, 2], wake_p_radps,
-        )
-        return np.stack(out, axis=1)
-
-    def _equations(
-        self, xp: Any, ub: Any, vb: Any, wb: Any, p: Any, q: Any, r: Any,
-        north: Any, east: Any, down: Any, phi: Any, theta: Any, psi: Any, thrust: Any,
-        de: Any, da: Any, dr: Any, throttle: Any, wn: Any, we: Any, wd: Any, wake_p_radps: Any,
-    ) -> tuple[Any, ...]:
-        """The 13 state derivatives, for scalars (``xp`` = math shim) or arrays (``xp`` = numpy).
-
-        One implementation of the equations serves both the point evaluation and the batched,
-        complex-step one. Position does not enter (uniform wind, constant density).
-        """
-        a = self.aircraft
-        geo, aero, mass = a.geometry, a.aero, a.mass
-        cph, sph = xp.cos(phi), xp.sin(phi)
-        cth, sth = xp.cos(theta), xp.sin(theta)
-        cps, sps = xp.cos(psi), xp.sin(psi)
-        # R_b^n (3-2-1 Euler), element by element.
-        r11, r12, r13 = cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps
-        r21, r22, r23 = cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps
-        r31, r32, r33 = -sth, sph * cth, cph * cth
-
-        # Air-relative body velocity: V - R^T wind.
-        ua = ub - (r11 * wn + r21 * we + r31 * wd)
-        va = vb - (r12 * wn + r22 * we + r32 * wd)
-        wa = wb - (r13 * wn + r23 * we + r33 * wd)
-        vuw2 = ua * ua + wa * wa
-        vuw = xp.sqrt(vuw2)
-        vt2 = vuw2 + va * va
-        vt = xp.sqrt(vt2)
-        alpha = xp.arctan(wa / ua)
-        beta = xp.arctan(va / vuw)
-        ca, sa = ua / vuw, wa / vuw
-        cb, sb = vuw / vt, va / vt
-
-        qs = (0.5 * self.density_kgpm3 * geo.wing_area_m2) * vt2
-        half_b_over_v = (0.5 * geo.span_m) / vt
-        half_c_over_v = (0.5 * geo.chord_m) / vt
-        p_hat = (p + wake_p_radps) * half_b_over_v
-        q_hat = q * half_c_over_v
-        r_hat = r * half_b_over_v
-
-        cl_wb = aero.c_lift_0 + aero.c_lift_alpha * alpha
-        lift0 = qs * (cl_wb + aero.c_lift_q * q_hat + aero.c_lift_de * de)
-        drag = qs * (aero.c_drag_0 + aero.c_drag_k * cl_wb * cl_wb)
-        side = qs * (aero.c_side_beta * beta + aero.c_side_r * r_hat + aero.c_side_dr * dr)
-
-        m_kg = mass.mass_kg
-        g = self.gravity_mps2
-        # Body forces per unit mass without the alphadot lift: T_w2b [-D, Y, -L] + thrust + gravity.
-        ax0 = (-ca * cb * drag - ca * sb * side + sa * lift0 + thrust) / m_kg + g * r31
-        ay = (-sb * drag + cb * side) / m_kg + g * r32
-        az0 = (-sa * cb * drag - sa * sb * side - ca * lift0) / m_kg + g * r33
-        udot0 = ax0 - (q * wb - r * vb)
-        vdot = ay - (r * ub - p * wb)
-        wdot0 = az0 - (p * vb - q * ub)
-        # Lift from alphadot, dL = lam * alphadot, acts along (sa, 0, -ca) and changes alphadot by
-        # -dL / (m vuw): alphadot = alphadot0 / (1 + lam / (m vuw)) solves it exactly.
-        alphadot0 = (ua * wdot0 - wa * udot0) / vuw2
-        lam = qs * aero.c_lift_alphadot * half_c_over_v
-        alphadot = alphadot0 / (1.0 + lam / (m_kg * vuw))
-        dlift_per_m = lam * alphadot / m_kg
-        udot = udot0 + sa * dlift_per_m
-        wdot = wdot0 - ca * dlift_per_m
-
-        qsb = qs * geo.span_m
-        roll_m = qsb * (
-            aero.c_roll_beta * beta + aero.c_roll_p * p_hat + aero.c_roll_r * r_hat
-            + aero.c_roll_da * da + aero.c_roll_dr * dr
-        )
-        pitch_m = (qs * geo.chord_m) * (
-            aero.c_pitch_0 + aero.c_pitch_alpha * alpha + aero.c_pitch_q * q_hat
-            + aero.c_pitch_alphadot * alphadot * half_c_over_v + aero.c_pitch_de * de
-        )
-        yaw_m = qsb * (
-            aero.c_yaw_beta * beta + aero.c_yaw_p * p_hat + aero.c_yaw_r * r_hat
-            + aero.c_yaw_da * da + aero.c_yaw_dr * dr
-        )
-        ixx, iyy, izz, ixz = mass.ixx_kgm2, mass.iyy_kgm2, mass.izz_kgm2, mass.ixz_kgm2
-        # M - Omega x (J Omega) with J Omega = (Ixx p - Ixz r, Iyy q, Izz r - Ixz p).
-        hx, hy, hz = ixx * p - ixz * r, iyy * q, izz * r - ixz * p
-        m1 = roll_m - (q * hz - r * hy)
-        m2 = pitch_m - (r * hx - p * hz)
-        m3 = yaw_m - (p * hy - q * hx)
-        pdot = (izz * m1 + ixz * m3) * self._inv_gamma
-        qdot = m2 / iyy
-        rdot = (ixz * m1 + ixx * m3) * self._inv_gamma
-
-        north_dot = r11 * ub + r12 * vb + r13 * wb
-        east_dot = r21 * ub + r22 * vb + r23 * wb
-        down_dot = r31 * ub + r32 * vb + r33 * wb
-        q_sph_r_cph = q * sph + r * cph
-        phi_dot = p + (sth / cth) * q_sph_r_cph
-        theta_dot = q * cph - r * sph
-        psi_dot = q_sph_r_cph / cth
-        prop = a.propulsion
-        thrust_dot = (prop.max_thrust_n * throttle - thrust) / prop.time_constant_s
-
-        return (udot, vdot, wdot, pdot, qdot, rdot, north_dot, east_dot, down_dot,
-                phi_dot, theta_dot, psi_dot, thrust_dot)
+        return derivatives_rows(self._constants, x, u, wind_ned_mps, wake_p_radps)
 
     # ----------------------------------------------------------------------------------------
-    def _complex_seed(self) -> ComplexArray:
-        """Rows (17, 17) of i*h on the diagonal: one perturbed point per state and input."""
-        return np.eye(N_STATES + N_INPUTS, dtype=np.complex128) * (1j * COMPLEX_STEP)
-
     def linearize(
         self,
         x: npt.ArrayLike,
@@ -339,27 +194,17 @@ class RigidBodyModel:
         """:meth:`linearize` at k points in one batched evaluation: x (k, 13), u (k, 4), one
         uniform wind (3,) NED [m/s] for all; returns xdot (k, 13), A (k, 13, 13), B (k, 13, 4).
 
-        All k x 17 complex-step rows go through one call of the equations: their cost is the
-        interpreter's per-operation overhead, nearly independent of the row count (the MPC's
+        All k x 17 complex-step rows go through one compiled loop
+        (:func:`~refuel_sim_node.rigid_body_equations.complex_step_jacobians`; the MPC's
         successive linearisation needs seven points per cycle)."""
         x0 = np.asarray(x, dtype=float)
         u0 = np.asarray(u, dtype=float)
         if x0.ndim != 2 or x0.shape[1] != N_STATES or u0.shape != (x0.shape[0], N_INPUTS):
             raise ValueError(f"x must be (k, {N_STATES}) and u (k, {N_INPUTS}); got "
                              f"{x0.shape} and {u0.shape}")
-        k_points = x0.shape[0]
-        n_seed = N_STATES + N_INPUTS
-        z = (np.concatenate([x0, u0], axis=1)[:, None, :] + self._seed_rows[None, :, :]).reshape(
-            k_points * n_seed, n_seed)
-        rows = k_points * n_seed
         wind = np.zeros(3) if wind_ned_mps is None else np.asarray(wind_ned_mps, float).reshape(3)
-        f = self.derivatives_batch(
-            z[:, :N_STATES], z[:, N_STATES:], np.broadcast_to(wind, (rows, 3)),
-            np.full(rows, float(wake_p_radps)),
-        ).reshape(k_points, n_seed, N_STATES)
-        jac = np.swapaxes(f.imag / COMPLEX_STEP, 1, 2)
-        return (np.ascontiguousarray(f[:, 0].real), np.ascontiguousarray(jac[:, :, :N_STATES]),
-                np.ascontiguousarray(jac[:, :, N_STATES:]))
+        return complex_step_jacobians(self._constants, x0, u0, wind, float(wake_p_radps),
+                                      COMPLEX_STEP)
 
     def jacobians(
         self,

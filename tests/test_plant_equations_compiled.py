@@ -1,0 +1,157 @@
+"""The compiled state equations against the same source interpreted by NumPy.
+
+``state_derivatives`` is written once; Numba compiles it for points, rows and complex-step
+Jacobians. Interpreted on arrays it is an independent evaluation (NumPy's vectorised ufuncs, not
+LLVM's scalar code), so the two must agree to rounding, for float and complex inputs alike.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from refuel_sim_node.rigid_body_equations import (
+    N_INPUTS,
+    N_STATES,
+    airframe_constants,
+    complex_step_jacobians,
+    compile_kernels,
+    derivatives_point,
+    derivatives_rows,
+    state_derivatives,
+)
+from refuel_sim_node.rigid_body_model import COMPLEX_STEP, RigidBodyModel
+
+#: Relative agreement of compiled and interpreted evaluations: a few ulps of the largest term
+#: (thrust over mass, rates times inertia) after ~250 operations.
+REL_TOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def model() -> RigidBodyModel:
+    return RigidBodyModel()
+
+
+def _random_rows(rng: np.random.Generator, model: RigidBodyModel, k: int
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """k states around level flight at 120 m/s (u_a > 0), inputs, winds and wake rates."""
+    x = np.zeros((k, N_STATES))
+    x[:, 0] = rng.uniform(90.0, 150.0, k)
+    x[:, 1:3] = rng.normal(0.0, 5.0, (k, 2))
+    x[:, 3:6] = rng.normal(0.0, 0.3, (k, 3))
+    x[:, 6:9] = rng.normal(0.0, 100.0, (k, 3))
+    x[:, 9:12] = rng.normal(0.0, 0.4, (k, 3))
+    x[:, 12] = rng.uniform(0.0, model.aircraft.propulsion.max_thrust_n, k)
+    u = np.column_stack([rng.normal(0.0, 0.2, (k, 3)), rng.uniform(0.0, 1.0, k)])
+    wind = rng.normal(0.0, 4.0, (k, 3))
+    wake = rng.normal(0.0, 0.1, k)
+    return x, u, wind, wake
+
+
+def _interpreted(model: RigidBodyModel, x: np.ndarray, u: np.ndarray, wind: np.ndarray,
+                 wake: np.ndarray) -> np.ndarray:
+    c = airframe_constants(model.aircraft, model.density_kgpm3, model.gravity_mps2)
+    out = state_derivatives(c, *(x[:, i] for i in (0, 1, 2, 3, 4, 5, 9, 10, 11, 12)),
+                            *(u[:, j] for j in range(N_INPUTS)), wind[:, 0], wind[:, 1],
+                            wind[:, 2], wake)
+    return np.stack(out, axis=1)
+
+
+def _close(compiled: np.ndarray, reference: np.ndarray) -> None:
+    scale = np.maximum(np.abs(reference), 1.0)
+    assert np.all(np.abs(compiled - reference) <= REL_TOL * scale)
+
+
+def test_compiled_rows_match_interpreted_numpy(model: RigidBodyModel) -> None:
+    rng = np.random.default_rng(11)
+    x, u, wind, wake = _random_rows(rng, model, 500)
+    compiled = model.derivatives_batch(x, u, wind, wake)
+    assert compiled.dtype == np.float64
+    _close(compiled, _interpreted(model, x, u, wind, wake))
+
+
+def test_compiled_complex_rows_match_interpreted_numpy(model: RigidBodyModel) -> None:
+    rng = np.random.default_rng(12)
+    x, u, wind, wake = _random_rows(rng, model, 300)
+    xc = x + 1j * rng.normal(0.0, 1e-3, x.shape)
+    uc = u + 1j * rng.normal(0.0, 1e-3, u.shape)
+    compiled = model.derivatives_batch(xc, uc, wind, wake)
+    assert compiled.dtype == np.complex128
+    reference = _interpreted(model, xc, uc, wind.astype(complex), wake.astype(complex))
+    _close(compiled.real, reference.real)
+    _close(compiled.imag, reference.imag)
+
+
+def test_point_equals_rows_and_position_does_not_enter(model: RigidBodyModel) -> None:
+    rng = np.random.default_rng(13)
+    x, u, wind, wake = _random_rows(rng, model, 20)
+    rows = model.derivatives_batch(x, u, wind, wake)
+    for i in range(len(x)):
+        point = model.derivatives(x[i], u[i], wind[i], float(wake[i]))
+        np.testing.assert_array_equal(point, rows[i])
+        moved = x[i].copy()
+        moved[6:9] += 1000.0
+        np.testing.assert_array_equal(model.derivatives(moved, u[i], wind[i], float(wake[i])),
+                                      point)
+
+
+def test_compiled_complex_step_matches_interpreted_complex_step(model: RigidBodyModel) -> None:
+    """The compiled Jacobian loop against the complex step done by NumPy on the interpreted
+    equations (seed rows i h e_j, one vectorised evaluation)."""
+    rng = np.random.default_rng(14)
+    x, u, wind, wake = _random_rows(rng, model, 5)
+    n = N_STATES + N_INPUTS
+    seed = np.eye(n) * (1j * COMPLEX_STEP)
+    for i in range(len(x)):
+        xdot, a, b = model.linearize_many(x[i:i + 1], u[i:i + 1], wind[i], float(wake[i]))
+        z = np.concatenate([x[i], u[i]])[None, :] + seed
+        f = _interpreted(model, z[:, :N_STATES], z[:, N_STATES:],
+                         np.broadcast_to(wind[i].astype(complex), (n, 3)),
+                         np.full(n, complex(wake[i])))
+        jac = (f.imag / COMPLEX_STEP).T
+        _close(xdot[0], f[0].real)
+        _close(a[0], jac[:, :N_STATES])
+        _close(b[0], jac[:, N_STATES:])
+        # Position columns are exactly zero: the equations do not read position.
+        assert np.all(a[0][:, 6:9] == 0.0)
+
+
+def test_complex_step_jacobians_match_central_differences(model: RigidBodyModel) -> None:
+    rng = np.random.default_rng(15)
+    x, u, wind, _ = _random_rows(rng, model, 3)
+    c = airframe_constants(model.aircraft, model.density_kgpm3, model.gravity_mps2)
+    xdot, a, b = complex_step_jacobians(c, x, u, wind[0], 0.0, COMPLEX_STEP)
+    for i in range(len(x)):
+        z = np.concatenate([x[i], u[i]])
+        for j in range(N_STATES + N_INPUTS):
+            h = 1e-6 * max(1.0, abs(z[j]))
+            zp, zm = z.copy(), z.copy()
+            zp[j] += h
+            zm[j] -= h
+            fd = (derivatives_point(c, zp[:N_STATES], zp[N_STATES:], wind[0], 0.0)
+                  - derivatives_point(c, zm[:N_STATES], zm[N_STATES:], wind[0], 0.0)) / (2 * h)
+            col = a[i][:, j] if j < N_STATES else b[i][:, j - N_STATES]
+            np.testing.assert_allclose(col, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max() + 1e-9)
+        np.testing.assert_array_equal(xdot[i], derivatives_point(c, x[i], u[i], wind[0], 0.0))
+
+
+def test_non_finite_input_gives_non_finite_rows_not_an_error(model: RigidBodyModel) -> None:
+    rng = np.random.default_rng(16)
+    x, u, wind, wake = _random_rows(rng, model, 4)
+    x[1, 0] = np.nan
+    u[2, 3] = np.inf
+    out = model.derivatives_batch(x, u, wind, wake)
+    assert np.all(np.isfinite(out[[0, 3]]))
+    assert not np.all(np.isfinite(out[1]))
+    assert not np.all(np.isfinite(out[2]))
+    xdot, a, _ = model.linearize_many(x[1:2], u[1:2], wind[0])
+    assert not np.all(np.isfinite(a))
+
+
+def test_compile_kernels_is_idempotent(model: RigidBodyModel) -> None:
+    c = airframe_constants(model.aircraft, model.density_kgpm3, model.gravity_mps2)
+    compile_kernels(c)
+    compile_kernels(c)
+    x = np.zeros((1, N_STATES))
+    x[0, 0] = 120.0
+    assert derivatives_rows(c, x, np.zeros((1, N_INPUTS)), np.zeros((1, 3)),
+                            np.zeros(1)).shape == (1, N_STATES)
