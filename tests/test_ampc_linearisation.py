@@ -273,10 +273,11 @@ def test_batched_linearisation_equals_one_point_at_a_time(
     x_plant[3, 0] = math.nan  # one poisoned point: flagged alone, the others unaffected
     with np.errstate(invalid="ignore"):
         batch = model.linearise_many(x_plant, x_err, u_abs, wind)
-    assert len(batch.models) == 7
-    assert batch.finite.tolist() == [m.is_finite() for m in batch.models]
-    assert batch.finite.tolist() == [True, True, True, False, True, True, True]
-    for k, batched in enumerate(batch.models):
+    assert len(batch) == 7
+    models = [batch.model(k) for k in range(len(batch))]
+    assert batch.finite().tolist() == [m.is_finite() for m in models]
+    assert batch.finite().tolist() == [True, True, True, False, True, True, True]
+    for k, batched in enumerate(models):
         if k == 3:
             continue
         single = model.linearise(x_plant[k], x_err[k], u_abs[k], wind)

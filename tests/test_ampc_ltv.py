@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 from refuel_ampc_node.controller import AmpcController
 from refuel_ampc_node.params import AmpcParams, load_ampc_params
-from refuel_ampc_node.qp import BuildStatus, CondensedQpBuilder, StepModel
+from refuel_ampc_node.linear_model import DiscreteLinearModel, ModelStack
+from refuel_ampc_node.qp import BuildStatus, CondensedQpBuilder
 from refuel_core.params import ParameterError
 from refuel_core.records import DrogueState
 from refuel_sim_node.jsbsim_plant import PlantParams
@@ -33,10 +34,15 @@ def _normal(rng: np.random.Generator, *shape: int) -> np.ndarray:
     return np.asarray(rng.standard_normal(shape), dtype=float)
 
 
-def _step(rng: np.random.Generator) -> StepModel:
-    return StepModel(a=0.9 * np.eye(N) + 0.05 * _normal(rng, N, N), b=0.1 * _normal(rng, N, NU),
-                     b_delta=0.02 * _normal(rng, N, NU), w=0.01 * _normal(rng, N),
-                     c=_normal(rng, NY, N), y_offset=0.1 * _normal(rng, NY))
+#: Step of the random models [s] (only carried along).
+DT_S = 0.1
+
+
+def _step(rng: np.random.Generator) -> DiscreteLinearModel:
+    return DiscreteLinearModel(
+        a=0.9 * np.eye(N) + 0.05 * _normal(rng, N, N), b=0.1 * _normal(rng, N, NU),
+        c=_normal(rng, NY, N), w=0.01 * _normal(rng, N), dt_s=DT_S,
+        b_delta=0.02 * _normal(rng, N, NU), y_offset=0.1 * _normal(rng, NY))
 
 
 def _builder(rng: np.random.Generator) -> CondensedQpBuilder:
@@ -52,7 +58,7 @@ def test_equal_step_models_give_the_time_invariant_problem() -> None:
     for _ in range(10):
         x0, u_prev, y_ref = _normal(rng, N), 0.3 * _normal(rng, NU), _normal(rng, NP_STEPS, NY)
         lti = builder.build(m.a, m.b, m.c, m.w, x0, u_prev, y_ref, m.b_delta, m.y_offset).problem
-        ltv = builder.build_ltv([m] * NP_STEPS, x0, u_prev, y_ref).problem
+        ltv = builder.build_ltv(ModelStack.repeated(m, NP_STEPS), x0, u_prev, y_ref).problem
         assert lti is not None and ltv is not None
         np.testing.assert_allclose(ltv.p, lti.p, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(ltv.q, lti.q, rtol=1e-10, atol=1e-12)
@@ -66,7 +72,7 @@ def test_time_varying_cost_matches_explicit_simulation() -> None:
     for _ in range(10):
         models = [_step(rng) for _ in range(NP_STEPS)]
         x0, u_prev, y_ref = _normal(rng, N), 0.3 * _normal(rng, NU), _normal(rng, NP_STEPS, NY)
-        problem = builder.build_ltv(models, x0, u_prev, y_ref).problem
+        problem = builder.build_ltv(ModelStack.of_models(models), x0, u_prev, y_ref).problem
         assert problem is not None
         du = 0.2 * _normal(rng, NC_STEPS * NU)
         x, u, cost = x0.copy(), u_prev.copy(), 0.0
@@ -82,19 +88,21 @@ def test_time_varying_cost_matches_explicit_simulation() -> None:
 def test_bad_time_varying_data_is_a_status_and_bad_sizes_raise() -> None:
     rng = np.random.default_rng(RNG_SEED + 2)
     builder = _builder(rng)
-    models = [_step(rng) for _ in range(NP_STEPS)]
+    models = ModelStack.of_models([_step(rng) for _ in range(NP_STEPS)])
     x0, u_prev, y_ref = _normal(rng, N), np.zeros(NU), np.zeros((NP_STEPS, NY))
-    poisoned = list(models)
-    bad_a = models[3].a.copy()
-    bad_a[0, 0] = np.nan
-    poisoned[3] = StepModel(bad_a, models[3].b, models[3].b_delta, models[3].w, models[3].c,
-                            models[3].y_offset)
+    bad_a = models.a.copy()
+    bad_a[3, 0, 0] = np.nan
+    poisoned = ModelStack(bad_a, models.b, models.b_delta, models.w, models.c, models.y_offset,
+                          DT_S)
+    assert not poisoned.finite()[3] and poisoned.finite().sum() == NP_STEPS - 1
     assert builder.build_ltv(poisoned, x0, u_prev, y_ref).status is BuildStatus.NON_FINITE
     inf_ref = y_ref.copy()
     inf_ref[2, 1] = np.inf
     assert builder.build_ltv(models, x0, u_prev, inf_ref).status is BuildStatus.NON_FINITE
     with pytest.raises(ValueError, match="step models"):
-        builder.build_ltv(models[:-1], x0, u_prev, y_ref)
+        builder.build_ltv(models.take(np.arange(NP_STEPS - 1)), x0, u_prev, y_ref)
+    with pytest.raises(ValueError, match="at least one"):
+        ModelStack.of_models([])
 
 
 def test_shipped_controller_commands_stay_in_limits_over_random_states() -> None:
@@ -108,13 +116,13 @@ def test_shipped_controller_commands_stay_in_limits_over_random_states() -> None
     drogue = DrogueState(base.t_s, base.probe_tip_ned_m + np.array([8.0, 0.0, 0.0]), v_nom)
     ctrl.reset(base, drogue)
     prev = None
-    horizons: list[tuple[object, list[object]]] = []
+    horizons: list[tuple[DiscreteLinearModel, ModelStack]] = []
     solve = ctrl.optimiser.step
 
     def spy(model, *args, **kwargs):  # type: ignore[no-untyped-def]
         horizon = kwargs.get("horizon", args[-1] if len(args) >= 7 else None)
         if horizon is not None:
-            horizons.append((model, list(horizon)))
+            horizons.append((model, horizon))
         return solve(model, *args, **kwargs)
 
     ctrl.optimiser.step = spy  # type: ignore[method-assign]
@@ -142,8 +150,11 @@ def test_shipped_controller_commands_stay_in_limits_over_random_states() -> None
     steps = sorted(ctrl._ltv_steps)
     assert len(steps) == 6
     for model, horizon in horizons:
-        assert len(horizon) == params.np_steps and horizon[0] is model
-        changes = [i for i in range(1, len(horizon)) if horizon[i] is not horizon[i - 1]]
+        assert len(horizon) == params.np_steps
+        for name in ("a", "b", "b_delta", "w", "c", "y_offset"):
+            np.testing.assert_array_equal(getattr(horizon.model(0), name), getattr(model, name))
+        changes = [i for i in range(1, len(horizon))
+                   if not np.array_equal(horizon.a[i], horizon.a[i - 1])]
         assert changes == steps
 
 

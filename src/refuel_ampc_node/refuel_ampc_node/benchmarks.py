@@ -55,6 +55,11 @@ DROGUE_FREQ_Y_HZ = 0.15
 DROGUE_FREQ_Z_HZ = 0.2
 #: Initial offset of the drogue ahead of the probe tip, tanker frame NED-aligned [m].
 DROGUE_START_AHEAD_M = 30.0
+#: MPC cycles flown before the timed ones in each process (not counted): the first ~100 cycles
+#: of a fresh interpreter run about 30 % slower (median 1.96 against 1.48 ms, measured), the cost
+#: of first calls (lazy imports, allocator growth, cold caches), not of the steady cycle the
+#: 50 ms deadline applies to; later loops in the same process show no such start.
+WARM_UP_CYCLES = 150
 
 
 def _drogue(t: float, origin: FloatArray, v_nom: FloatArray) -> DrogueState:
@@ -155,6 +160,7 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
     """The AMPC's metrics; ``quick`` runs fewer cycles (seconds instead of about a minute)."""
     cycles = 150 if quick else 2000
     shipped = load_ampc_params()
+    closed_loop_timings(20 if quick else WARM_UP_CYCLES, shipped)
     timings = closed_loop_timings(cycles, shipped)
     paper_form = closed_loop_timings(cycles, replace(shipped, ltv_points=0))
     metrics = {

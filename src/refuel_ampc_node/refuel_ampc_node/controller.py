@@ -46,7 +46,7 @@ from refuel_core.records import (
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 from refuel_sim_node.rigid_body_model import dcm_body_to_ned_of
 
-from refuel_ampc_node.linear_model import DiscreteLinearModel
+from refuel_ampc_node.linear_model import DiscreteLinearModel, ModelStack
 from refuel_ampc_node.mpc import PlanSource, RollingOptimiser
 from refuel_ampc_node.observer import IncrementalDisturbanceObserver
 from refuel_ampc_node.params import AmpcParams
@@ -204,6 +204,11 @@ class AmpcController:
         #: Horizon steps linearised again (ltv_points evenly spaced, step 0 excluded).
         self._ltv_steps = frozenset(round(k * p.np_steps / (p.ltv_points + 1))
                                     for k in range(1, p.ltv_points + 1))
+        ordered = np.array(sorted(self._ltv_steps), dtype=np.intp)
+        #: The same steps in order (L,), and per horizon step (Np,) the row of the cycle's
+        #: batch whose model predicts it (0: this cycle's point; l: the l-th of those steps).
+        self._ltv_order = ordered
+        self._horizon_rows = np.searchsorted(ordered, np.arange(p.np_steps), side="right")
         self.last_diagnostics: AmpcDiagnostics | None = None
         self.rejected_inputs = 0
         #: Cycles of this run slower than dt_s (wall clock; reported, never acted on).
@@ -227,7 +232,7 @@ class AmpcController:
         self._u_out = op.u_trim.copy()
         self._x_prev: FloatArray | None = None
         #: The Np models of the last cycle's prediction (the next rollout's models), or None.
-        self._prev_models: list[DiscreteLinearModel] | None = None
+        self._prev_models: ModelStack | None = None
         self._cycle = 0
         self._status = ControllerStatus.OK
         self._detail = ""
@@ -389,28 +394,35 @@ class AmpcController:
             return None
         p = self.params
         nu = plan.shape[1]
-        shifted = np.zeros((p.np_steps, nu))
-        shifted[: plan.shape[0] - 1] = plan[1:]
-        d_hat = self.observer.d_hat
-        points = self._ltv_steps
-        last = max(points)
-        x, u = x_err.copy(), u_prev_dev.copy()
-        x_errs, u_devs, x_plants = [], [], []
-        for i in range(last + 1):
-            if i in points:
-                x_errs.append(x)
-                u_devs.append(u)
-                x_plants.append(self.model.plant_state(x, self.nominal_station_ned_m(
-                    t + i * p.dt_s)))
-            du = shifted[i]
-            u = u + du
-            x = prev[min(i + 1, p.np_steps - 1)].one_step(x, u, du) + d_hat
-        return np.array(x_plants), np.array(x_errs), np.array(u_devs)
+        last = int(self._ltv_order[-1])
+        # Step i of the rollout applies the increment shifted[i] (the previous plan after its
+        # first, then held) on the previous cycle's model i + 1 (its step i + 1 is this
+        # cycle's step i); every input and drive term is known before the recursion.
+        shifted = np.zeros((last, nu))
+        n_plan = min(plan.shape[0] - 1, last)
+        shifted[:n_plan] = plan[1:n_plan + 1]
+        u_seq = u_prev_dev + np.cumsum(shifted, axis=0)
+        rows = np.minimum(np.arange(1, last + 1), p.np_steps - 1)
+        drive = ((prev.b[rows] @ u_seq[:, :, None])[..., 0]
+                 + (prev.b_delta[rows] @ shifted[:, :, None])[..., 0]
+                 + prev.w[rows] + self.observer.d_hat)
+        a = prev.a[rows]
+        x_seq = np.empty((last + 1, x_err.shape[0]))
+        x_seq[0] = x_err
+        for i in range(last):
+            x_seq[i + 1] = a[i] @ x_seq[i] + drive[i]
+        u_all = np.vstack([u_prev_dev[None], u_seq])
+        points = self._ltv_order
+        x_errs = x_seq[points]
+        x_plants = np.array([
+            self.model.plant_state(x_errs[j], self.nominal_station_ned_m(t + int(i) * p.dt_s))
+            for j, i in enumerate(points)])
+        return x_plants, x_errs, u_all[points]
 
     def _linearise(
         self, x_plant: FloatArray, x_err: FloatArray, u_prev_abs: FloatArray,
         wind: FloatArray, t: float,
-    ) -> tuple[DiscreteLinearModel, list[DiscreteLinearModel] | None]:
+    ) -> tuple[DiscreteLinearModel, ModelStack | None]:
         """This cycle's model (at the current state, or trim when ``relinearise`` is off) and
         the Np models of the time-varying prediction (``ltv_points`` > 0), or None (the paper's
         single model) when there is no previous plan or a linearisation is not finite. Each
@@ -434,18 +446,15 @@ class AmpcController:
             return self._trim_model, None
         batch = model.linearise_many(np.concatenate(plants), np.concatenate(errors),
                                      np.concatenate(inputs), wind)
-        first = 1 if p.relinearise else 0
-        lin = batch.models[0] if p.relinearise else self._trim_model
-        if points is None or not bool(np.all(batch.finite)):
+        lin = batch.model(0) if p.relinearise else self._trim_model
+        if points is None or not bool(np.all(batch.finite())):
             return lin, None
-        models: list[DiscreteLinearModel] = []
-        current = lin
-        point_models = iter(batch.models[first:])
-        for i in range(p.np_steps):
-            if i in self._ltv_steps:
-                current = next(point_models)
-            models.append(current)
-        return lin, models
+        if p.relinearise:
+            return lin, batch.take(self._horizon_rows)
+        # The trim model stands in for this cycle's point (row 0): it predicts the first steps.
+        stack = ModelStack.of_models([self._trim_model] + [batch.model(i)
+                                                            for i in range(len(batch))])
+        return lin, stack.take(self._horizon_rows)
 
     def _coordinated_bank_rad(self, d_pos: FloatArray, pos: FloatArray) -> FloatArray:
         """Bank reference (Np,) [rad] of a coordinated turn following the predicted drogue:
@@ -497,7 +506,8 @@ class AmpcController:
         x_terminal[IDX_TIP] = y_ref[-1, 0:3]
         u_prev_dev = model.input_deviation(u_prev_abs)
         # What the next cycle rolls the shifted plan out on (a non-finite model: no rollout).
-        self._prev_models = ((horizon if horizon is not None else [lin] * p.np_steps)
+        self._prev_models = ((horizon if horizon is not None
+                              else ModelStack.repeated(lin, p.np_steps))
                              if lin.is_finite() else None)
         result = self.optimiser.step(lin, x_err, u_prev_dev, y_ref, self.observer.d_hat, x_target,
                                      x_terminal, horizon)

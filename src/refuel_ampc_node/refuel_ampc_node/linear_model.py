@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,6 +99,67 @@ class DiscreteLinearModel:
             and np.all(np.isfinite(self.b_delta))
             and (self.y_offset is None or bool(np.all(np.isfinite(self.y_offset))))
         )
+
+
+@dataclass(frozen=True)
+class ModelStack:
+    """k discrete models stacked along a first axis: the steps of a time-varying prediction
+    (step i: x(k+i+1) = A_i x(k+i) + B_i u(k+i) + B_delta_i du(k+i) + w_i and
+    y(k+i+1) = C_i x(k+i+1) + y_offset_i) or the points of one batched linearisation.
+
+    ``a`` (k, n, n), ``b`` (k, n, m), ``b_delta`` (k, n, m), ``w`` (k, n), ``c`` (k, ny, n),
+    ``y_offset`` (k, ny), ``dt_s`` [s]. Arrays, not a list of records, because every user (the
+    condensing, the rollout of the shifted plan) works on all steps at once or indexes them.
+    """
+
+    a: FloatArray
+    b: FloatArray
+    b_delta: FloatArray
+    w: FloatArray
+    c: FloatArray
+    y_offset: FloatArray
+    dt_s: float
+
+    @classmethod
+    def of_models(cls, models: Sequence[DiscreteLinearModel]) -> ModelStack:
+        """The stack of ``models`` (at least one; all of one size)."""
+        if not models:
+            raise ValueError("a model stack needs at least one model")
+        return cls(np.stack([m.a for m in models]), np.stack([m.b for m in models]),
+                   np.stack([m.b_delta for m in models]), np.stack([m.w for m in models]),
+                   np.stack([m.c for m in models]),
+                   np.stack([m.output_offset() for m in models]), models[0].dt_s)
+
+    @classmethod
+    def repeated(cls, model: DiscreteLinearModel, k: int) -> ModelStack:
+        """``model`` for each of ``k`` steps (a time-invariant horizon)."""
+        return cls.of_models([model] * k)
+
+    def __len__(self) -> int:
+        return int(self.a.shape[0])
+
+    def take(self, indices: npt.NDArray[np.intp]) -> ModelStack:
+        """The models at ``indices`` (j,), in that order (repeats allowed)."""
+        return ModelStack(self.a[indices], self.b[indices], self.b_delta[indices],
+                          self.w[indices], self.c[indices], self.y_offset[indices], self.dt_s)
+
+    def with_disturbance(self, d: FloatArray) -> ModelStack:
+        """The same models with ``d`` (n,) added to every w (B_d = I: the observer's d_hat)."""
+        return ModelStack(self.a, self.b, self.b_delta, self.w + d, self.c, self.y_offset,
+                          self.dt_s)
+
+    def model(self, i: int) -> DiscreteLinearModel:
+        """Model i as a record."""
+        return DiscreteLinearModel(self.a[i], self.b[i], self.c[i], self.w[i], self.dt_s,
+                                   self.b_delta[i], self.y_offset[i])
+
+    def finite(self) -> npt.NDArray[np.bool_]:
+        """Per model (k,): whether all its entries are finite."""
+        return np.asarray(
+            np.isfinite(self.a).all(axis=(1, 2)) & np.isfinite(self.b).all(axis=(1, 2))
+            & np.isfinite(self.b_delta).all(axis=(1, 2)) & np.isfinite(self.w).all(axis=1)
+            & np.isfinite(self.c).all(axis=(1, 2)) & np.isfinite(self.y_offset).all(axis=1),
+            dtype=bool)
 
 
 def finite_difference_jacobians(

@@ -23,7 +23,6 @@ from __future__ import annotations
 import enum
 import math
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,10 +30,11 @@ import numpy.typing as npt
 
 from refuel_ampc_node.linear_model import (
     DiscreteLinearModel,
+    ModelStack,
     discrete_lqr_gain,
     increment_lqr_terminal_weight,
 )
-from refuel_ampc_node.qp import BuildStatus, CondensedQpBuilder, StepModel
+from refuel_ampc_node.qp import BuildStatus, CondensedQpBuilder
 from refuel_ampc_node.solvers import QpBackend, QpSolution
 
 FloatArray = npt.NDArray[np.float64]
@@ -158,12 +158,12 @@ class RollingOptimiser:
         d_hat: FloatArray,
         x_target: FloatArray,
         x_terminal: FloatArray | None = None,
-        horizon: Sequence[DiscreteLinearModel] | None = None,
+        horizon: ModelStack | None = None,
     ) -> MpcStep:
         """One cycle for model, state x0 (n,), previous command u_prev (nu,), reference y_ref
         (Np, ny), disturbance estimate d_hat (n,) (B_d = I), the LQR set-point x_target (n,) and
         the terminal weight's target state x_terminal (n,) (zero when None). ``horizon`` (Np
-        models, optional) predicts step i with horizon[i] instead of ``model`` (successive
+        stacked models, optional) predicts step i with its model i instead of ``model`` (successive
         linearisation, :meth:`CondensedQpBuilder.build_ltv`); the fallbacks use ``model``."""
         u_prev = np.asarray(u_prev, dtype=float)
         if not np.all(np.isfinite(u_prev)):
@@ -174,9 +174,7 @@ class RollingOptimiser:
         w = model.w + d_hat
         start = time.perf_counter()
         if horizon is not None:
-            steps = [StepModel(m.a, m.b, m.b_delta, m.w + d_hat, m.c, m.output_offset())
-                     for m in horizon]
-            built = self.builder.build_ltv(steps, x0, u_prev, y_ref)
+            built = self.builder.build_ltv(horizon.with_disturbance(d_hat), x0, u_prev, y_ref)
         else:
             built = self.builder.build(model.a, model.b, model.c, w, x0, u_prev, y_ref,
                                        model.b_delta, model.y_offset, x_terminal)

@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -69,6 +68,7 @@ from refuel_ampc_node.linear_model import (
     DiscreteLinearModel,
     Discretisation,
     InputHold,
+    ModelStack,
     discretise_many,
 )
 
@@ -111,14 +111,6 @@ class OperatingPoint:
     u_trim: FloatArray
     v_nom_ned_mps: FloatArray
     trim: TrimPoint
-
-
-class ModelBatch(NamedTuple):
-    """k discrete models of one batched linearisation and, per model, whether all its entries
-    are finite (k,) (the same as each model's ``is_finite()``, checked once for the batch)."""
-
-    models: list[DiscreteLinearModel]
-    finite: npt.NDArray[np.bool_]
 
 
 class DockingPredictionModel:
@@ -288,7 +280,7 @@ class DockingPredictionModel:
         """The discrete prediction model at the operating point (plant state x_plant (13,) whose
         error state is x_err (13,), previous input u_abs (4,), wind at the CG (3,) NED)."""
         return self.linearise_many(x_plant[None], x_err[None], u_abs[None],
-                                   wind_ned_mps).models[0]
+                                   wind_ned_mps).model(0)
 
     def linearise_many(
         self,
@@ -296,9 +288,9 @@ class DockingPredictionModel:
         x_err: FloatArray,
         u_abs: FloatArray,
         wind_ned_mps: FloatArray,
-    ) -> ModelBatch:
+    ) -> ModelStack:
         """:meth:`linearise` at k points at once: plant states (k, 13), their error states
-        (k, 13), inputs (k, 4), one wind (3,) NED [m/s]; k models and their finiteness, batched
+        (k, 13), inputs (k, 4), one wind (3,) NED [m/s]; the k models stacked, batched
         end to end (the successive linearisation's cost is the interpreter's per-call overhead,
         not the arithmetic)."""
         a_c, b_c, f = self.continuous_jacobians_many(x_plant, u_abs, wind_ned_mps)
@@ -318,16 +310,9 @@ class DockingPredictionModel:
             offset = np.zeros((k, N_ERROR_STATES))
         a, b, b_delta, w = discretise_many(a_c, b_c, self.dt_s, self.discretisation, self.hold,
                                            offset)
-        finite = (np.isfinite(a).all(axis=(1, 2)) & np.isfinite(b).all(axis=(1, 2))
-                  & np.isfinite(b_delta).all(axis=(1, 2)) & np.isfinite(w).all(axis=1)
-                  & np.isfinite(a_tip).all(axis=(1, 2)) & np.isfinite(y_offset).all(axis=1))
-        models = []
-        for i in range(k):
-            c = self._c_pos.copy()
-            c[3:6] = a_tip[i]
-            models.append(DiscreteLinearModel(a[i], b[i], c, w[i], self.dt_s, b_delta[i],
-                                              y_offset[i]))
-        return ModelBatch(models, np.asarray(finite, dtype=bool))
+        c = np.broadcast_to(self._c_pos, (k,) + self._c_pos.shape).copy()
+        c[:, 3:6] = a_tip
+        return ModelStack(a, b, b_delta, w, c, y_offset, self.dt_s)
 
     def trim_model(self) -> DiscreteLinearModel:
         """The prediction model at trim in calm air (the LQR fallback's first design point)."""

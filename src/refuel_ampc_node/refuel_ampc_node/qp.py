@@ -45,11 +45,12 @@ from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+
+from refuel_ampc_node.linear_model import ModelStack
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -110,20 +111,6 @@ class QpProblem:
             and np.all(u_rows >= self.u_lower - tol)
             and np.all(u_rows <= self.u_upper + tol)
         )
-
-
-@dataclass(frozen=True)
-class StepModel:
-    """One step of a time-varying prediction: A (n, n), B (n, nu), B_delta (n, nu), w (n,)
-    (all terms constant over the step, disturbance estimate included), C (ny, n) and
-    y_offset (ny,) of the output after the step."""
-
-    a: FloatArray
-    b: FloatArray
-    b_delta: FloatArray
-    w: FloatArray
-    c: FloatArray
-    y_offset: FloatArray
 
 
 @dataclass(frozen=True)
@@ -303,13 +290,14 @@ class CondensedQpBuilder:
 
     def build_ltv(
         self,
-        models: Sequence[StepModel],
+        horizon: ModelStack,
         x0: FloatArray,
         u_prev: FloatArray,
         y_ref: FloatArray,
     ) -> BuildResult:
-        """Condense the QP for a model that varies over the horizon: ``models[i]`` (Np of them)
-        gives x(k+i+1) = A_i x(k+i) + B_i u(k+i) + B_delta_i du(k+i) + w_i and
+        """Condense the QP for a model that varies over the horizon: step i of ``horizon`` (Np
+        steps, disturbance estimate included in w) gives
+        x(k+i+1) = A_i x(k+i) + B_i u(k+i) + B_delta_i du(k+i) + w_i and
         y(k+i+1) = C_i x(k+i+1) + y_offset_i (successive linearisation along a predicted
         trajectory: Diehl, Bock and Schloeder, SIAM J. Control Optim. 43(5), 2005, the
         real-time iteration). The prediction is the same recursion as :meth:`build`'s, carried
@@ -321,26 +309,22 @@ class CondensedQpBuilder:
         with H_i, E_i the selectors of the held input and of the increment at step i; with
         every model equal it gives :meth:`build`'s problem (tested). No terminal weight. Never
         raises for bad numbers: non-finite data gives ``BuildStatus.NON_FINITE``."""
-        if len(models) != self.np_steps:
-            raise ValueError(f"need {self.np_steps} step models, got {len(models)}")
+        if len(horizon) != self.np_steps:
+            raise ValueError(f"need {self.np_steps} step models, got {len(horizon)}")
         if y_ref.shape != (self.np_steps, self.ny):
             raise ValueError(
                 f"y_ref must have shape ({self.np_steps}, {self.ny}), got {y_ref.shape}")
         n = x0.shape[0]
-        for m in models:
-            if (m.a.shape != (n, n) or m.b.shape != (n, self.nu) or m.c.shape != (self.ny, n)
-                    or m.b_delta.shape != (n, self.nu)):
-                raise ValueError("step model shapes do not match the builder")
+        a, b, c = horizon.a, horizon.b, horizon.c
+        if (a.shape[1:] != (n, n) or b.shape[1:] != (n, self.nu) or c.shape[1:] != (self.ny, n)
+                or horizon.b_delta.shape != b.shape):
+            raise ValueError("step model shapes do not match the builder")
         with np.errstate(all="ignore"):
-            a = np.stack([m.a for m in models])
-            c = np.stack([m.c for m in models])
-            b = np.stack([m.b for m in models])
             # Everything that does not depend on the recursion, for all steps at once: the
             # free response's input (Np, n) and the sensitivity's (Np, n, nz).
             rhs = np.empty((self.np_steps, n, 1 + self.nz))
-            rhs[:, :, 0] = b @ u_prev + np.stack([m.w for m in models])
-            rhs[:, :, 1:] = (b @ self._held_selector
-                             + np.stack([m.b_delta for m in models]) @ self._step_selector)
+            rhs[:, :, 0] = b @ u_prev + horizon.w
+            rhs[:, :, 1:] = b @ self._held_selector + horizon.b_delta @ self._step_selector
             # One product per step carries [x_free | G] together.
             states = np.empty((self.np_steps, n, 1 + self.nz))
             z = np.zeros((n, 1 + self.nz))
@@ -349,7 +333,7 @@ class CondensedQpBuilder:
                 z = a[i] @ z + rhs[i]
                 states[i] = z
             outputs = c @ states  # (Np, ny, 1 + nz)
-            y_free = outputs[:, :, 0] + np.stack([m.y_offset for m in models])
+            y_free = outputs[:, :, 0] + horizon.y_offset
             theta = outputs[:, :, 1:]
             theta_flat = theta.reshape(self.np_steps * self.ny, self.nz)
             if not (np.all(np.isfinite(y_free)) and np.all(np.isfinite(theta_flat))
