@@ -8,6 +8,9 @@
 * ``ampc_paper_form_cycle_p99_ms`` / ``ampc_paper_form_cycle_cpu_p99_ms``: the same cycle with
   one linearisation per cycle (``ltv_points: 0``, the paper's form), in the same invocation, so
   the price of the successive linearisation reads as a ratio against it;
+* ``ampc_cycle_p99_block_median_ms`` / ``ampc_cycle_p99_block_max_ms`` (and the paper form's
+  block median): the timed cycles split into blocks of :data:`BLOCK_CYCLES`, the median and the
+  largest of the blocks' p99 (see :data:`BLOCK_CYCLES` for why);
 * ``ampc_cycle_cpu_p50_ms`` / ``ampc_cycle_cpu_p99_ms``: the same cycle's CPU time on the
   calling thread (``time.thread_time``): on a machine shared with other work the wall-clock
   tail also holds the time the scheduler gave other processes; the CPU time is what the cycle
@@ -60,6 +63,13 @@ DROGUE_START_AHEAD_M = 30.0
 #: of first calls (lazy imports, allocator growth, cold caches), not of the steady cycle the
 #: 50 ms deadline applies to; later loops in the same process show no such start.
 WARM_UP_CYCLES = 150
+#: Timed cycles per block for the block statistics (``*_p99_block_median_ms``): 200 cycles are
+#: 20 s of docking and long enough for a p99 of 2 samples; on these shared 2-core machines the
+#: host slows whole stretches of seconds (every part of the cycle at once, the compiled Clarabel
+#: solve included, and the thread's CPU time as much as its wall time: measured), so the median
+#: over blocks of each block's p99 is the cycle's own tail and the largest block's p99 the
+#: machine's worst stretch.
+BLOCK_CYCLES = 200
 
 
 def _drogue(t: float, origin: FloatArray, v_nom: FloatArray) -> DrogueState:
@@ -156,6 +166,15 @@ def do_mpc_comparison(samples: int, seed: int = 0) -> dict[str, float] | None:
     }
 
 
+def block_p99_ms(times_ms: FloatArray, block: int = BLOCK_CYCLES) -> tuple[float, float]:
+    """(median, max) over consecutive blocks of ``block`` samples of each block's p99 [ms]
+    (one block when there are fewer samples)."""
+    n_blocks = max(1, len(times_ms) // block)
+    size = len(times_ms) // n_blocks
+    p99 = [float(np.percentile(times_ms[i * size:(i + 1) * size], 99)) for i in range(n_blocks)]
+    return float(np.median(p99)), max(p99)
+
+
 def run_benchmarks(quick: bool) -> dict[str, float]:
     """The AMPC's metrics; ``quick`` runs fewer cycles (seconds instead of about a minute)."""
     cycles = 150 if quick else 2000
@@ -175,6 +194,10 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
         "ampc_paper_form_cycle_p99_ms": float(np.percentile(paper_form["cycle"], 99)),
         "ampc_paper_form_cycle_cpu_p99_ms": float(np.percentile(paper_form["cycle_cpu"], 99)),
     }
+    block_median, block_max = block_p99_ms(timings["cycle"])
+    metrics["ampc_cycle_p99_block_median_ms"] = block_median
+    metrics["ampc_cycle_p99_block_max_ms"] = block_max
+    metrics["ampc_paper_form_cycle_p99_block_median_ms"] = block_p99_ms(paper_form["cycle"])[0]
     comparison = do_mpc_comparison(5 if quick else 30)
     if comparison is None:
         print("ampc_vs_do_mpc_speedup: not available (do-mpc and casadi are the optional extra: "

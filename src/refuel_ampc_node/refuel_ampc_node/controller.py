@@ -250,9 +250,11 @@ class AmpcController:
         return N_OUTPUTS + states.index(state) if state in states else None
 
     # --- frames -----------------------------------------------------------------------------------
-    def nominal_station_ned_m(self, t_s: float) -> FloatArray:
-        """p_nom(t) (3,) [m]: the drogue's position at reset carried at the trim ground velocity."""
-        return self._anchor_ned_m + self.model.operating_point.v_nom_ned_mps * (t_s - self._t0_s)
+    def nominal_station_ned_m(self, t_s: float | FloatArray) -> FloatArray:
+        """p_nom(t) [m]: the drogue's position at reset carried at the trim ground velocity;
+        (3,) for one time, (k, 3) for times (k,) [s]."""
+        elapsed = np.asarray(t_s, dtype=float)[..., None] - self._t0_s
+        return np.asarray(self._anchor_ned_m + self.model.operating_point.v_nom_ned_mps * elapsed)
 
     def _drogue_relative(self, drogue: DrogueState, t_s: float) -> tuple[FloatArray, FloatArray]:
         track = self.params.tanker_track_rad
@@ -414,10 +416,8 @@ class AmpcController:
         u_all = np.vstack([u_prev_dev[None], u_seq])
         points = self._ltv_order
         x_errs = x_seq[points]
-        x_plants = np.array([
-            self.model.plant_state(x_errs[j], self.nominal_station_ned_m(t + int(i) * p.dt_s))
-            for j, i in enumerate(points)])
-        return x_plants, x_errs, u_all[points]
+        stations = self.nominal_station_ned_m(t + points * p.dt_s)
+        return self.model.plant_states(x_errs, stations), x_errs, u_all[points]
 
     def _linearise(
         self, x_plant: FloatArray, x_err: FloatArray, u_prev_abs: FloatArray,

@@ -63,7 +63,7 @@ from refuel_sim_node.rigid_body_model import (
 )
 from refuel_sim_node.trim import TrimPoint, level_state, trim_rigid_body
 
-from refuel_ampc_node.kinematics import tip_kinematics
+from refuel_ampc_node.kinematics import dcm_and_partials_many, tip_kinematics
 from refuel_ampc_node.linear_model import (
     DiscreteLinearModel,
     Discretisation,
@@ -185,12 +185,17 @@ class DockingPredictionModel:
 
     def plant_state(self, x_err: FloatArray, p_nom_ned_m: FloatArray) -> FloatArray:
         """Inverse of :meth:`error_state`: plant state (13,) [SI] of an error state (13,)."""
+        return self.plant_states(x_err[None], p_nom_ned_m[None])[0]
+
+    def plant_states(self, x_err: FloatArray, p_nom_ned_m: FloatArray) -> FloatArray:
+        """:meth:`plant_state` of k error states (k, 13) with their nominal stations (k, 3)
+        [m]: plant states (k, 13) [SI]."""
         op = self.operating_point
-        x = op.x_trim.copy()
-        body = x_err[: N_ERROR_STATES - 3] / self._scale
-        x[_BODY_PLANT_ROWS] = op.x_trim[_BODY_PLANT_ROWS] + body
-        tip = p_nom_ned_m + self._t_tanker_to_ned @ x_err[IDX_TIP]
-        x[_POS_PLANT_ROWS] = tip - dcm_body_to_ned_of(x) @ self.tip_body_m
+        x = np.repeat(op.x_trim[None], x_err.shape[0], axis=0)
+        x[:, _BODY_PLANT_ROWS] += x_err[:, : N_ERROR_STATES - 3] / self._scale
+        tip = p_nom_ned_m + x_err[:, IDX_TIP] @ self._t_tanker_to_ned.T
+        r, _ = dcm_and_partials_many(x[:, _EULER_PLANT])
+        x[:, _POS_PLANT_ROWS] = tip - r @ self.tip_body_m
         return x
 
     def error_state_from_record(self, state: AircraftState, p_nom_ned_m: FloatArray) -> FloatArray:
