@@ -29,28 +29,38 @@ def _metrics(success: bool, miss: float, closure: float, breakaway: str = "") ->
 
 
 def _record(seed: int, metrics: DockingMetrics, fallbacks: int, p99: float,
-            wave_offs: int = 0) -> RunRecord:
+            wave_offs: int = 0, closure_normal: float = math.nan,
+            tilt: float = math.nan) -> RunRecord:
     t = np.linspace(0.0, 1.0, 5)
     return RunRecord(RunResult(seed, "ampc", metrics), 0.2 * (seed + 1), fallbacks, p99, seed,
-                     t, np.zeros((5, 3)), wave_offs=wave_offs)
+                     t, np.zeros((5, 3)), wave_offs=wave_offs, closure_normal_mps=closure_normal,
+                     plane_tilt_deg=tilt)
 
 
 def test_summary_matches_the_shared_one_and_adds_the_ampc_figures() -> None:
     records = [
-        _record(0, _metrics(True, 0.1, 0.9), 0, 1.5),
-        _record(1, _metrics(True, 0.2, 1.1), 2, 2.5, wave_offs=2),
-        _record(2, _metrics(False, 0.9, 1.3), 0, 1.0, wave_offs=1),
+        _record(0, _metrics(True, 0.1, 0.9), 0, 1.5, closure_normal=0.85, tilt=20.0),
+        _record(1, _metrics(False, 0.2, 0.6), 2, 2.5, wave_offs=2, closure_normal=0.45,
+                tilt=10.0),
+        _record(2, _metrics(False, 0.9, 1.3), 0, 1.0, wave_offs=1, closure_normal=1.6,
+                tilt=30.0),
         _record(3, _metrics(False, math.nan, math.nan, "lateral_error_too_large"), 1, 3.0),
     ]
     s = summarise(records)
     shared = shared_summarise([r.result for r in records])
-    assert s["successes"] == shared.successes == 2
-    assert (s["success_wilson_lo"], s["success_wilson_hi"]) == wilson_interval(2, 4)
+    assert s["successes"] == shared.successes == 1
+    assert (s["success_wilson_lo"], s["success_wilson_hi"]) == wilson_interval(1, 4)
     assert s["crossed"] == 3
     assert math.isclose(s["miss_median_m"], 0.2)
     assert math.isclose(s["miss_mean_m"], shared.miss_mean_m)
     assert math.isclose(s["miss_mean_m"], 0.4)
-    assert math.isclose(s["closure_min_mps"], 0.9) and math.isclose(s["closure_max_mps"], 1.3)
+    assert math.isclose(s["closure_min_mps"], 0.6) and math.isclose(s["closure_max_mps"], 1.3)
+    # The judged closure: run 1 crossed inside the radius too slowly along the plane normal;
+    # run 2's too-fast crossing is outside the radius and not counted as a closure failure.
+    assert (s["closure_too_slow"], s["closure_too_fast"]) == (1, 0)
+    assert math.isclose(s["closure_normal_min_mps"], 0.45)
+    assert math.isclose(s["closure_normal_max_mps"], 1.6)
+    assert math.isclose(s["plane_tilt_mean_deg"], 20.0)
     assert s["fallback_cycles"] == 3
     assert s["deadline_misses"] == 0 + 1 + 2 + 3
     assert s["cycle_p99_ms_max"] == 3.0
@@ -58,5 +68,40 @@ def test_summary_matches_the_shared_one_and_adds_the_ampc_figures() -> None:
     assert math.isclose(s["rmse_x_m"], np.mean([0.2, 0.4, 0.6, 0.8]))
     assert breakaway_reasons(records) == {"lateral_error_too_large": 1}
     text = format_summary(s, "default", breakaway_reasons(records))
-    assert "2/4 = 50.0 %" in text and "lateral_error_too_large: 1" in text
+    assert "1/4 = 25.0 %" in text and "lateral_error_too_large: 1" in text
+    assert "too slow 1, too fast 0" in text
     assert "wave-offs         3 in 2 runs" in text
+
+
+def test_a_slow_crossing_is_judged_along_the_tilted_plane_normal() -> None:
+    """Paper seed 4 crosses 0.10 m from the centre at 0.59 m/s along the tanker's track (inside
+    the window) but fails: the capture plane leans about 12 degrees with the hose and the probe
+    sinks relative to the drogue at the crossing, so the closure along the plane's normal, the
+    one DESIGN §5 judges, is below 0.5 m/s. The record keeps both, and the plane-normal closure
+    is the translational one, -(relative velocity) . n, to within the plane's turn over a tick."""
+    from refuel_ampc_node.evaluate_docking import run_seed
+    from refuel_ampc_node.params import load_ampc_params
+    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.constants import (
+        CAPTURE_RADIUS_M,
+        CLOSURE_SPEED_MAX_MPS,
+        CLOSURE_SPEED_MIN_MPS,
+    )
+
+    record = run_seed(load_scenario("paper", ()), load_ampc_params(), 4)
+    m = record.result.metrics
+    assert not m.success and not m.breakaway and m.miss_distance_m <= CAPTURE_RADIUS_M
+    assert CLOSURE_SPEED_MIN_MPS <= m.closure_speed_mps <= CLOSURE_SPEED_MAX_MPS
+    assert record.closure_normal_mps < CLOSURE_SPEED_MIN_MPS
+    assert 5.0 < record.plane_tilt_deg < 40.0
+    # Relative velocity over the tick of the crossing from the trace, tanker frame.
+    i = int(np.searchsorted(record.t_s, record.crossing_t_s))
+    v_rel = (record.rel_tanker_m[i] - record.rel_tanker_m[i - 1]) / (
+        record.t_s[i] - record.t_s[i - 1])
+    tilt = math.radians(record.plane_tilt_deg)
+    # Normal closure of a translation with the normal in the X-Z plane (its Y part is small).
+    translational = v_rel[0] * math.cos(tilt) + v_rel[2] * math.sin(tilt)
+    assert abs(translational - record.closure_normal_mps) < 0.1
+    assert v_rel[2] < 0.0  # the probe sinks relative to the drogue: what costs the closure
+    summary = summarise([record])
+    assert (summary["closure_too_slow"], summary["closure_too_fast"]) == (1, 0)

@@ -41,7 +41,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 from refuel_bringup.montecarlo import RunResult, map_with_progress
-from refuel_core.constants import CAPTURE_RADIUS_M
+from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
+from refuel_core.frames import ned_to_tanker
 from refuel_core.params import load_params
 from refuel_core.scenario import ScenarioParams
 
@@ -72,6 +73,14 @@ class RunRecord:
     crossing_t_s: float = math.nan
     #: Wave-offs the closure plan flew before the first crossing's outcome (0 without one).
     wave_offs: int = 0
+    #: Closure speed of the first crossing along the capture plane's normal [m/s], the one the
+    #: success criterion judges (``result.metrics.closure_speed_mps`` is along the tanker's
+    #: track, as on the wire); NaN without a crossing.
+    closure_normal_mps: float = math.nan
+    #: Angle of the capture plane's normal below the tanker's track at the crossing [deg]: the
+    #: plane leans with the hose, so the probe's vertical velocity relative to the drogue adds
+    #: sin(tilt) of itself to the normal closure.
+    plane_tilt_deg: float = math.nan
 
     @property
     def seed(self) -> int:
@@ -114,12 +123,19 @@ def run_seed(scenario: ScenarioParams, params: AmpcParams, seed: int) -> RunReco
     # The controller's cycle times, from its diagnostics after every tick (one per MPC cycle).
     cycle_ms = controller.cycle_times_ms
     p99 = float(np.percentile(np.array(cycle_ms), 99)) if cycle_ms else math.nan
+    crossing = result.first_crossing
+    closure_normal, tilt = math.nan, math.nan
+    if crossing is not None:
+        closure_normal = crossing.closure_speed_mps
+        normal = ned_to_tanker(crossing.plane_normal_ned, scenario.tanker_track_rad)
+        # The normal points aft (-X) and down (-Z up): its downward angle from the track.
+        tilt = math.degrees(math.atan2(-float(normal[2]), -float(normal[0])))
     return RunRecord(
         RunResult(seed, controller.name, compute_metrics(trace)),
         _rmse_x_against_plan(controller, trace.t_s, trace.rel_tanker_m, trace.crossing_t_s),
         controller.optimiser.fallbacks, p99, controller.deadline_misses, trace.t_s,
         trace.rel_tanker_m, trace.crossing_t_s, controller.closure_profile.wave_offs
-        if controller.closure_profile is not None else 0,
+        if controller.closure_profile is not None else 0, closure_normal, tilt,
     )
 
 
@@ -158,7 +174,10 @@ def summarise(records: Sequence[RunRecord]) -> dict[str, float]:
     ms = [r.result.metrics for r in records]
     miss = np.array([m.miss_distance_m for m in ms])
     closure = np.array([m.closure_speed_mps for m in ms])
+    normal = np.array([r.closure_normal_mps for r in records])
+    tilt = np.array([r.plane_tilt_deg for r in records])
     crossed = np.isfinite(miss)
+    inside = crossed & (miss <= CAPTURE_RADIUS_M)
 
     def finite_or_nan(fn: object, a: FloatArray) -> float:
         return float(fn(a[np.isfinite(a)])) if np.any(np.isfinite(a)) else math.nan  # type: ignore[operator]
@@ -182,6 +201,13 @@ def summarise(records: Sequence[RunRecord]) -> dict[str, float]:
         "closure_mean_mps": shared.closure_mean_mps,
         "closure_min_mps": finite_or_nan(np.min, closure),
         "closure_max_mps": finite_or_nan(np.max, closure),
+        "closure_normal_mean_mps": finite_or_nan(np.mean, normal),
+        "closure_normal_min_mps": finite_or_nan(np.min, normal),
+        "closure_normal_max_mps": finite_or_nan(np.max, normal),
+        # Crossings inside the radius whose plane-normal closure left the DESIGN §5 window.
+        "closure_too_slow": float(np.sum(inside & (normal < CLOSURE_SPEED_MIN_MPS))),
+        "closure_too_fast": float(np.sum(inside & (normal > CLOSURE_SPEED_MAX_MPS))),
+        "plane_tilt_mean_deg": finite_or_nan(np.mean, tilt),
         "breakaways": float(shared.breakaways),
         "fallback_cycles": float(sum(r.fallbacks for r in records)),
         "deadline_misses": float(sum(r.deadline_misses for r in records)),
@@ -214,8 +240,13 @@ def format_summary(summary: dict[str, float], scenario_name: str,
         f"(X vs the shared planned profile: {s['rmse_x_mission_m']:.3f} m)",
         f"  terminal miss     {int(s['crossed'])} runs crossed; median {s['miss_median_m']:.3f} m,"
         f" mean {s['miss_mean_m']:.3f} m, p95 {s['miss_p95_m']:.3f} m",
-        f"  closure speed     mean {s['closure_mean_mps']:.3f} m/s "
+        f"  closure speed     along the tanker's track: mean {s['closure_mean_mps']:.3f} m/s "
         f"(min {s['closure_min_mps']:.3f}, max {s['closure_max_mps']:.3f})",
+        f"                    along the capture plane's normal (judged): mean "
+        f"{s['closure_normal_mean_mps']:.3f} m/s (min {s['closure_normal_min_mps']:.3f}, max "
+        f"{s['closure_normal_max_mps']:.3f}); inside the radius but too slow "
+        f"{int(s['closure_too_slow'])}, too fast {int(s['closure_too_fast'])}; plane tilted "
+        f"{s['plane_tilt_mean_deg']:.1f} deg below the track on average",
         f"  breakaways        {int(s['breakaways'])} ({why})",
         f"  controller        fallback cycles {int(s['fallback_cycles'])}; cycles slower than "
         f"dt_s {int(s['deadline_misses'])}; worst per-run cycle p99 {s['cycle_p99_ms_max']:.2f} ms",
@@ -235,10 +266,11 @@ def write_outputs(records: Sequence[RunRecord], summary: dict[str, float], out: 
     with csv_path.open("w", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
         writer.writerow(["seed", *keys, "fallback_cycles", "cycle_p99_ms", "deadline_misses",
-                         "wave_offs"])
+                         "wave_offs", "closure_normal_mps", "plane_tilt_deg"])
         for r in records:
             writer.writerow([r.seed, *(r.metrics[k] for k in keys), r.fallbacks,
-                             f"{r.cycle_p99_ms:.4f}", r.deadline_misses, r.wave_offs])
+                             f"{r.cycle_p99_ms:.4f}", r.deadline_misses, r.wave_offs,
+                             r.closure_normal_mps, r.plane_tilt_deg])
     plot_campaign({"ampc": [r.result for r in records]}, out / "campaign.png")
     import matplotlib
 

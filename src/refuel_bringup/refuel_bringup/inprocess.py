@@ -24,6 +24,7 @@ from refuel_core.records import (
     Mode,
 )
 from refuel_core.scenario import MissionPhase, ScenarioParams
+from refuel_drogue_node.capture import CaptureEvent
 from refuel_drogue_node.drogue_sim import build_hose_drogue
 from refuel_drogue_node.hose_params import HoseDrogueParams
 from refuel_msgs_py import convert, from_time_msg, to_time_msg
@@ -53,11 +54,15 @@ def wire_drogue(state: DrogueState, step: int) -> DrogueState | None:
 
 @dataclass(frozen=True)
 class InProcessResult:
-    """A run's trace (for metrics) and its final mode."""
+    """A run's trace (for metrics), its final mode, the probe tip's NED positions (T, 3) [m] and
+    the first crossing of the capture plane (None when the probe never crossed): its plane-normal
+    closure is the one the success criterion judges (the trace and the wire event carry the
+    closure along the tanker's track)."""
 
     trace: RunTrace
     final_mode: Mode
     receiver_probe_ned_m: np.ndarray
+    first_crossing: CaptureEvent | None = None
 
 
 def run_docking(
@@ -185,4 +190,4 @@ def run_mission(
             crossing_t_s=event.t_s if event is not None else math.nan,
             controller_commands=controller_commands,
         )
-        return InProcessResult(trace, switch.mode, np.array(probes))
+        return InProcessResult(trace, switch.mode, np.array(probes), event)
