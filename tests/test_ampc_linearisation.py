@@ -9,14 +9,6 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg
-from refuel_ampc_node.kinematics import (
-    dcm_and_partials,
-    dcm_and_partials_many,
-    tip_kinematics,
-    tip_offset_jacobian,
-    tip_velocity_jacobians,
-    tip_velocity_ned,
-)
 from refuel_ampc_node.linear_model import (
     Discretisation,
     InputHold,
@@ -26,7 +18,6 @@ from refuel_ampc_node.linear_model import (
     finite_difference_jacobians,
 )
 from refuel_ampc_node.prediction_model import IDX_TIP, DockingPredictionModel, wrap_pi
-from refuel_core.frames import dcm_body_to_ned
 
 #: Scales of random error-state deviations: velocities [m/s], rates [rad/s], angles [rad],
 #: thrust fraction, tip offsets [m] - a docking-sized neighbourhood of trim.
@@ -37,53 +28,6 @@ INPUT_SCALE = np.array([0.03, 0.03, 0.03, 0.05])
 @pytest.fixture(scope="module")
 def model() -> DockingPredictionModel:
     return DockingPredictionModel(dt_s=0.1, tanker_track_rad=0.4)
-
-
-def test_dcm_matches_the_shared_frames_module() -> None:
-    rng = np.random.default_rng(0)
-    for _ in range(20):
-        e = rng.uniform(-1.5, 1.5, size=3)
-        r, _ = dcm_and_partials(e)
-        np.testing.assert_allclose(r, dcm_body_to_ned(*e), atol=1e-15)
-
-
-def test_tip_kinematics_partials_match_finite_differences() -> None:
-    rng = np.random.default_rng(1)
-    tip = np.array([4.8, 0.45, -0.65])
-    for _ in range(10):
-        e = rng.uniform(-0.8, 0.8, size=3)
-        v = np.array([120.0, 0.0, 5.0]) + rng.normal(size=3)
-        w = rng.normal(size=3) * 0.2
-        d_vel, d_rates, d_euler = tip_velocity_jacobians(e, v, w, tip)
-        num = [np.zeros((3, 3)) for _ in range(3)]
-        h = 1e-6
-        for i in range(3):
-            for k, (args_p, args_m) in enumerate(_perturb((e, v, w), i, h)):
-                (ep, vp, wp), (em, vm, wm) = args_p, args_m
-                diff = tip_velocity_ned(ep, vp, wp, tip) - tip_velocity_ned(em, vm, wm, tip)
-                num[k][:, i] = diff / (2 * h)
-        np.testing.assert_allclose(d_euler, num[0], atol=1e-6)
-        np.testing.assert_allclose(d_vel, num[1], atol=1e-7)
-        np.testing.assert_allclose(d_rates, num[2], atol=1e-6)
-        off = np.zeros((3, 3))
-        for i in range(3):
-            ep, em = e.copy(), e.copy()
-            ep[i] += h
-            em[i] -= h
-            off[:, i] = (dcm_body_to_ned(*ep) @ tip - dcm_body_to_ned(*em) @ tip) / (2 * h)
-        np.testing.assert_allclose(tip_offset_jacobian(e, tip), off, atol=1e-8)
-
-
-def _perturb(args: tuple[np.ndarray, ...], i: int, h: float):  # type: ignore[no-untyped-def]
-    """For each argument k: (args with +h on component i of arg k, args with -h)."""
-    out = []
-    for k in range(len(args)):
-        plus = [a.copy() for a in args]
-        minus = [a.copy() for a in args]
-        plus[k][i] += h
-        minus[k][i] -= h
-        out.append((tuple(plus), tuple(minus)))
-    return out
 
 
 def test_error_state_jacobians_match_finite_differences(model: DockingPredictionModel) -> None:
@@ -214,33 +158,6 @@ def test_zoh_predicts_better_than_euler() -> None:
     zoh = _prediction_error(Discretisation.ZOH, 0.1, seed=4)
     assert zoh < 0.6 * euler
     assert zoh < 0.2
-
-
-def test_combined_tip_kinematics_equal_the_separate_functions() -> None:
-    """The one-pass, batched form the prediction model uses gives, row by row, the same R,
-    velocity and partials as the separate per-state functions."""
-    rng = np.random.default_rng(7)
-    tip = np.array([4.8, 0.45, -0.65])
-    n = 50
-    euler = rng.uniform(-1.5, 1.5, size=(n, 3))
-    vel = np.array([120.0, 0.0, 5.0]) + rng.normal(size=(n, 3))
-    rates = rng.normal(size=(n, 3)) * 0.3
-    kin = tip_kinematics(euler, vel, rates, tip)
-    assert kin.r.shape == (n, 3, 3) and kin.velocity_ned_mps.shape == (n, 3)
-    r_fast, partials_fast = dcm_and_partials_many(euler)
-    for k in range(n):
-        e, v, w = euler[k], vel[k], rates[k]
-        r_ref, partials_ref = dcm_and_partials(e)
-        np.testing.assert_allclose(r_fast[k], r_ref, atol=1e-15)
-        np.testing.assert_allclose(partials_fast[k], partials_ref, atol=1e-15)
-        d_vel, d_rates, d_euler = tip_velocity_jacobians(e, v, w, tip)
-        np.testing.assert_allclose(kin.velocity_ned_mps[k], tip_velocity_ned(e, v, w, tip),
-                                   rtol=1e-13)
-        np.testing.assert_allclose(kin.d_vel[k], d_vel, atol=1e-15)
-        np.testing.assert_allclose(kin.d_rates[k], d_rates, atol=1e-14)
-        np.testing.assert_allclose(kin.d_euler[k], d_euler, atol=1e-12)
-        np.testing.assert_allclose(kin.d_offset_euler[k], tip_offset_jacobian(e, tip),
-                                   atol=1e-14)
 
 
 def test_expm_of_a_stack_equals_one_call_per_matrix() -> None:

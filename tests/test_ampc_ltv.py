@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from refuel_ampc_node.controller import AmpcController
-from refuel_ampc_node.params import AmpcParams, load_ampc_params
 from refuel_ampc_node.linear_model import DiscreteLinearModel, ModelStack
+from refuel_ampc_node.params import AmpcParams, load_ampc_params
 from refuel_ampc_node.qp import BuildStatus, CondensedQpBuilder
 from refuel_core.params import ParameterError
 from refuel_core.records import DrogueState

@@ -13,8 +13,9 @@ from refuel_sim_node.rigid_body_equations import (
     N_INPUTS,
     N_STATES,
     airframe_constants,
-    complex_step_jacobians,
+    body_to_ned_elements,
     compile_kernels,
+    complex_step_jacobians,
     derivatives_point,
     derivatives_rows,
     state_derivatives,
@@ -119,7 +120,7 @@ def test_complex_step_jacobians_match_central_differences(model: RigidBodyModel)
     rng = np.random.default_rng(15)
     x, u, wind, _ = _random_rows(rng, model, 3)
     c = airframe_constants(model.aircraft, model.density_kgpm3, model.gravity_mps2)
-    xdot, a, b = complex_step_jacobians(c, x, u, wind[0], 0.0, COMPLEX_STEP)
+    xdot, a, b, _, _ = complex_step_jacobians(c, x, u, wind[0], 0.0, COMPLEX_STEP)
     for i in range(len(x)):
         z = np.concatenate([x[i], u[i]])
         for j in range(N_STATES + N_INPUTS):
@@ -147,6 +148,21 @@ def test_non_finite_input_gives_non_finite_rows_not_an_error(model: RigidBodyMod
     assert not np.all(np.isfinite(a))
 
 
+def test_rotation_elements_match_the_shared_frames_module() -> None:
+    """body_to_ned_elements (scalars and arrays) against refuel_core.frames.dcm_body_to_ned."""
+    from refuel_core.frames import dcm_body_to_ned
+
+    rng = np.random.default_rng(18)
+    euler = rng.uniform(-1.5, 1.5, size=(20, 3))
+    rows = np.stack(body_to_ned_elements(euler[:, 0], euler[:, 1], euler[:, 2]),
+                    axis=-1).reshape(-1, 3, 3)
+    for e, r in zip(euler, rows, strict=True):
+        reference = dcm_body_to_ned(*e)
+        np.testing.assert_allclose(r, reference, atol=1e-15)
+        np.testing.assert_allclose(np.array(body_to_ned_elements(*e)).reshape(3, 3), reference,
+                                   atol=1e-15)
+
+
 def test_compile_kernels_is_idempotent(model: RigidBodyModel) -> None:
     c = airframe_constants(model.aircraft, model.density_kgpm3, model.gravity_mps2)
     compile_kernels(c)
@@ -155,3 +171,31 @@ def test_compile_kernels_is_idempotent(model: RigidBodyModel) -> None:
     x[0, 0] = 120.0
     assert derivatives_rows(c, x, np.zeros((1, N_INPUTS)), np.zeros((1, 3)),
                             np.zeros(1)).shape == (1, N_STATES)
+
+
+def test_point_kinematics_and_their_partials(model: RigidBodyModel) -> None:
+    """The body point's NED velocity R (V + Omega x r) and offset R r from the compiled loop
+    against the DCM of refuel_core.frames, and their partials against central differences."""
+    from refuel_core.frames import dcm_body_to_ned
+
+    rng = np.random.default_rng(17)
+    x, u, wind, _ = _random_rows(rng, model, 4)
+    r_tip = np.array([4.2, 0.6, -0.8])
+    lin = model.linearize_many_with_point(x, u, wind[0], 0.0, r_tip)
+    plain = model.linearize_many(x, u, wind[0])
+    for got, want in zip(lin[:3], plain, strict=True):
+        np.testing.assert_array_equal(got, want)
+
+    def point(xi: np.ndarray) -> np.ndarray:
+        r = dcm_body_to_ned(*xi[9:12])
+        return np.concatenate([r @ (xi[0:3] + np.cross(xi[3:6], r_tip)), r @ r_tip])
+
+    for i in range(len(x)):
+        np.testing.assert_allclose(lin.point[i], point(x[i]), rtol=1e-13, atol=1e-12)
+        for j in range(N_STATES):
+            h = 1e-6 * max(1.0, abs(x[i, j]))
+            xp, xm = x[i].copy(), x[i].copy()
+            xp[j] += h
+            xm[j] -= h
+            fd = (point(xp) - point(xm)) / (2 * h)
+            np.testing.assert_allclose(lin.d_point[i][:, j], fd, rtol=1e-6, atol=1e-7)

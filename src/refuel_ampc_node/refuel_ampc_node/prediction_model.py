@@ -29,12 +29,14 @@ a small weight on the sideslip velocity, rates and attitude removes it.
 
 Continuous dynamics: the body rows are the plant's f (the CG position only enters through the
 density, mapped through pos_cg = p_nom + T^T e - R(Theta) r_tip); the tip rows are
-e' = T (R(Theta) (V + Omega x r_tip) - V_nom) with analytic partials
-(:mod:`refuel_ampc_node.kinematics`). The Jacobian at x_k is
+e' = T (R(Theta) (V + Omega x r_tip) - V_nom), the tip's kinematics evaluated with the
+dynamics (:meth:`~refuel_sim_node.rigid_body_model.RigidBodyModel.linearize_many_with_point`).
+The Jacobian at x_k is
 
     A_c = d f / d x (x_k, u_{k-1}, wind),     B_c = d f / d u,
 
-taken from the plant's complex-step Jacobian (exact to rounding) and this module's chain rule.
+taken from the plant's complex-step Jacobian (exact to rounding, the tip's rows included) and
+this module's chain rule for the error coordinates.
 
 Discretisation: ``EULER`` A = I + dt A_c, B = dt B_c (paper); ``ZOH`` the matrix exponential.
 Input hold: ``RAMP`` (default) models the command stream the controller really sends, a ramp
@@ -55,6 +57,7 @@ import numpy.typing as npt
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import AircraftState
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
+from refuel_sim_node.rigid_body_equations import body_to_ned_elements
 from refuel_sim_node.rigid_body_model import (
     N_INPUTS,
     RigidBodyModel,
@@ -63,7 +66,6 @@ from refuel_sim_node.rigid_body_model import (
 )
 from refuel_sim_node.trim import TrimPoint, level_state, trim_rigid_body
 
-from refuel_ampc_node.kinematics import dcm_and_partials_many, tip_kinematics
 from refuel_ampc_node.linear_model import (
     DiscreteLinearModel,
     Discretisation,
@@ -194,7 +196,9 @@ class DockingPredictionModel:
         x = np.repeat(op.x_trim[None], x_err.shape[0], axis=0)
         x[:, _BODY_PLANT_ROWS] += x_err[:, : N_ERROR_STATES - 3] / self._scale
         tip = p_nom_ned_m + x_err[:, IDX_TIP] @ self._t_tanker_to_ned.T
-        r, _ = dcm_and_partials_many(x[:, _EULER_PLANT])
+        e = body_to_ned_elements(x[:, _EULER_PLANT.start], x[:, _EULER_PLANT.start + 1],
+                                 x[:, _EULER_PLANT.start + 2])
+        r = np.stack(e, axis=-1).reshape(-1, 3, 3)
         x[:, _POS_PLANT_ROWS] = tip - r @ self.tip_body_m
         return x
 
@@ -248,31 +252,29 @@ class DockingPredictionModel:
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(A_c (k, 13, 13), B_c (k, 13, 4), f_err (k, 13)) at k plant states (k, 13) with
         inputs (k, 4) in one wind (3,) NED [m/s]: one batched complex-step evaluation."""
-        xdot, a_p, b_p = self.plant.linearize_many(x_plant, u_abs, wind_ned_mps)
+        lin = self.plant.linearize_many_with_point(x_plant, u_abs, wind_ned_mps,
+                                                   point_body_m=self.tip_body_m)
         k = x_plant.shape[0]
         n_body = N_ERROR_STATES - 3
         col_scale = 1.0 / self._scale  # d(plant body col)/d(error col)
         a = np.zeros((k, N_ERROR_STATES, N_ERROR_STATES))
-        rows = a_p[:, _BODY_PLANT_ROWS]  # (k, 10, 13) plant columns
+        rows = lin.a[:, _BODY_PLANT_ROWS]  # (k, 10, 13) plant columns
         a[:, :n_body, :n_body] = (
             self._scale[None, :, None] * rows[:, :, _BODY_PLANT_ROWS] * col_scale[None, None, :])
         # CG position = p_nom + T^T e - R(Theta) r_tip: the density's (tiny) dependence on height.
         d_pos = self._scale[None, :, None] * rows[:, :, _POS_PLANT_ROWS]
         a[:, :n_body, IDX_TIP] = d_pos @ self._t_tanker_to_ned
-        # One evaluation of R(Theta) and its partials serves all tip rows (the separate
-        # tip_velocity_jacobians / tip_offset_jacobian give the same values, tested).
-        kin = tip_kinematics(x_plant[:, _EULER_PLANT], x_plant[:, 0:3], x_plant[:, 3:6],
-                             self.tip_body_m)
-        a[:, :n_body, IDX_EULER] -= d_pos @ kin.d_offset_euler
+        # The tip's NED velocity R (V + Omega x r) and offset R r, with their partials, come
+        # from the same complex-step evaluations as the dynamics.
+        vel, offset = lin.point[:, 0:3], lin.d_point[:, 3:6]
+        a[:, :n_body, IDX_EULER] -= d_pos @ offset[:, :, _EULER_PLANT]
         t = self._t_ned_to_tanker
-        a[:, IDX_TIP, IDX_VEL] = t @ kin.d_vel
-        a[:, IDX_TIP, IDX_RATES] = t @ kin.d_rates
-        a[:, IDX_TIP, IDX_EULER] = t @ kin.d_euler
+        a[:, IDX_TIP, :n_body] = (t @ lin.d_point[:, 0:3][:, :, _BODY_PLANT_ROWS]) * col_scale
         b = np.zeros((k, N_ERROR_STATES, N_INPUTS))
-        b[:, :n_body] = self._scale[None, :, None] * b_p[:, _BODY_PLANT_ROWS]
+        b[:, :n_body] = self._scale[None, :, None] * lin.b[:, _BODY_PLANT_ROWS]
         f = np.empty((k, N_ERROR_STATES))
-        f[:, :n_body] = xdot[:, _BODY_PLANT_ROWS] * self._scale
-        f[:, IDX_TIP] = (kin.velocity_ned_mps - self.operating_point.v_nom_ned_mps) @ t.T
+        f[:, :n_body] = lin.xdot[:, _BODY_PLANT_ROWS] * self._scale
+        f[:, IDX_TIP] = (vel - self.operating_point.v_nom_ned_mps) @ t.T
         return a, b, f
 
     def linearise(

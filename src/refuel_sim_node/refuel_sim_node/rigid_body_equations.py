@@ -129,6 +129,20 @@ def airframe_constants(
     )
 
 
+@numba.njit(cache=True)
+def body_to_ned_elements(phi: Any, theta: Any, psi: Any) -> tuple[Any, ...]:
+    """The nine elements of R_b^n (3-2-1 Euler), row by row: (r11, r12, r13, r21, ..., r33)
+    [-] of Euler angles [rad] (Stevens & Lewis eq. 1.3-20, transposed); scalars or arrays, float
+    or complex. Compiled: the equations' kernels call it, and so does the interpreted reference
+    (Numba compiles an array version for that)."""
+    cph, sph = np.cos(phi), np.sin(phi)
+    cth, sth = np.cos(theta), np.sin(theta)
+    cps, sps = np.cos(psi), np.sin(psi)
+    return (cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps,
+            cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps,
+            -sth, sph * cth, cph * cth)
+
+
 def state_derivatives(
     c: AirframeConstants, ub: Any, vb: Any, wb: Any, p: Any, q: Any, r: Any,
     phi: Any, theta: Any, psi: Any, thrust: Any,
@@ -144,12 +158,9 @@ def state_derivatives(
     (uniform wind, constant density).
     """
     cph, sph = np.cos(phi), np.sin(phi)
-    cth, sth = np.cos(theta), np.sin(theta)
-    cps, sps = np.cos(psi), np.sin(psi)
-    # R_b^n (3-2-1 Euler), element by element.
-    r11, r12, r13 = cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps
-    r21, r22, r23 = cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps
-    r31, r32, r33 = -sth, sph * cth, cph * cth
+    cth = np.cos(theta)
+    sth = np.sin(theta)
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = body_to_ned_elements(phi, theta, psi)
 
     # Air-relative body velocity: V - R^T wind.
     ua = ub - (r11 * wn + r21 * we + r31 * wd)
@@ -281,9 +292,15 @@ def derivatives_rows(
     return cast("FloatArray | ComplexArray", out)
 
 
+#: Rows of :class:`PointLinearization`'s ``point`` outputs: the NED velocity of the body point
+#: (3) and its NED offset from the CG, R r (3).
+N_POINT_OUTPUTS = 6
+
+
 @numba.njit(cache=True)
 def _complex_step_kernel(c: AirframeConstants, x: Any, u: Any, wind: Any, wake: float,
-                         step: float, xdot: Any, a: Any, b: Any) -> None:
+                         step: float, r: Any, xdot: Any, a: Any, b: Any, point: Any,
+                         d_point: Any) -> None:
     z = np.empty(N_STATES + N_INPUTS, dtype=np.complex128)
     for i in range(x.shape[0]):
         for j in range(N_STATES + N_INPUTS):
@@ -294,6 +311,16 @@ def _complex_step_kernel(c: AirframeConstants, x: Any, u: Any, wind: Any, wake: 
             z[j] += 1j * step
             f = _point_kernel(c, z[0], z[1], z[2], z[3], z[4], z[5], z[9], z[10], z[11], z[12],
                               z[13], z[14], z[15], z[16], wind[0], wind[1], wind[2], wake)
+            # The body point r: offset R r and velocity R (V + Omega x r) (rigid-body kinematics).
+            e = body_to_ned_elements(z[9], z[10], z[11])
+            sx = z[0] + z[4] * r[2] - z[5] * r[1]
+            sy = z[1] + z[5] * r[0] - z[3] * r[2]
+            sz = z[2] + z[3] * r[1] - z[4] * r[0]
+            g = (e[0] * sx + e[1] * sy + e[2] * sz, e[3] * sx + e[4] * sy + e[5] * sz,
+                 e[6] * sx + e[7] * sy + e[8] * sz,
+                 e[0] * r[0] + e[1] * r[1] + e[2] * r[2],
+                 e[3] * r[0] + e[4] * r[1] + e[5] * r[2],
+                 e[6] * r[0] + e[7] * r[1] + e[8] * r[2])
             for m in range(N_STATES):
                 if j == 0:
                     xdot[i, m] = f[m].real
@@ -301,14 +328,33 @@ def _complex_step_kernel(c: AirframeConstants, x: Any, u: Any, wind: Any, wake: 
                     a[i, m, j] = f[m].imag / step
                 else:
                     b[i, m, j - N_STATES] = f[m].imag / step
+            for m in range(N_POINT_OUTPUTS):
+                if j == 0:
+                    point[i, m] = g[m].real
+                if j < N_STATES:
+                    d_point[i, m, j] = g[m].imag / step
+
+
+class PointLinearization(NamedTuple):
+    """f(x, u) and its Jacobians at k points, with a body point's kinematics: ``xdot`` (k, 13),
+    ``a`` = df/dx (k, 13, 13), ``b`` = df/du (k, 13, 4); ``point`` (k, 6): the point's NED
+    velocity R (V + Omega x r) [m/s] and NED offset R r [m] from the CG; ``d_point`` (k, 6, 13):
+    their partials with respect to the state (neither depends on the input)."""
+
+    xdot: FloatArray
+    a: FloatArray
+    b: FloatArray
+    point: FloatArray
+    d_point: FloatArray
 
 
 def complex_step_jacobians(
     c: AirframeConstants, x: FloatArray, u: FloatArray, wind_ned_mps: FloatArray,
-    wake_p_radps: float, step: float,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
+    wake_p_radps: float, step: float, point_body_m: FloatArray | None = None,
+) -> PointLinearization:
     """f(x, u), A = df/dx and B = df/du at k points: x (k, 13), u (k, 4), one wind (3,) NED
-    [m/s] and wake roll rate [rad/s] for all; returns xdot (k, 13), A (k, 13, 13), B (k, 13, 4).
+    [m/s] and wake roll rate [rad/s] for all; with the kinematics of the body point
+    ``point_body_m`` (3,) FRD [m] (the CG when None).
 
     Complex-step differentiation (Squire & Trapp, SIAM Review 40(1), 1998): column j of the
     Jacobian is Im f(z + i h e_j) / h, exact to machine precision for a step ``step`` (h) far
@@ -316,12 +362,14 @@ def complex_step_jacobians(
     xs = np.ascontiguousarray(x, dtype=np.float64)
     us = np.ascontiguousarray(u, dtype=np.float64)
     ws = np.ascontiguousarray(wind_ned_mps, dtype=np.float64).reshape(3)
+    r = (np.zeros(3) if point_body_m is None
+         else np.ascontiguousarray(point_body_m, dtype=np.float64).reshape(3))
     k = xs.shape[0]
-    xdot = np.empty((k, N_STATES))
-    a = np.empty((k, N_STATES, N_STATES))
-    b = np.empty((k, N_STATES, N_INPUTS))
-    _complex_step_kernel(c, xs, us, ws, float(wake_p_radps), float(step), xdot, a, b)
-    return xdot, a, b
+    out = PointLinearization(np.empty((k, N_STATES)), np.empty((k, N_STATES, N_STATES)),
+                             np.empty((k, N_STATES, N_INPUTS)), np.empty((k, N_POINT_OUTPUTS)),
+                             np.empty((k, N_POINT_OUTPUTS, N_STATES)))
+    _complex_step_kernel(c, xs, us, ws, float(wake_p_radps), float(step), r, *out)
+    return out
 
 
 _compiled = threading.Event()
@@ -330,7 +378,8 @@ _compile_lock = threading.Lock()
 
 def compile_kernels(c: AirframeConstants) -> None:
     """Compile (or load from Numba's cache) every specialisation the models use, once per
-    process: the float point, float rows, complex rows and the complex-step Jacobians."""
+    process: the float point, float rows, complex rows, the complex-step Jacobians and the
+    rotation of attitude arrays."""
     if _compiled.is_set():
         return
     with _compile_lock:
@@ -345,4 +394,5 @@ def compile_kernels(c: AirframeConstants) -> None:
         derivatives_rows(c, x, u, wind, wake)
         derivatives_rows(c, x.astype(np.complex128), u.astype(np.complex128), wind, wake)
         complex_step_jacobians(c, x, u, wind[0], 0.0, 1e-30)
+        body_to_ned_elements(wake, wake, wake)
         _compiled.set()

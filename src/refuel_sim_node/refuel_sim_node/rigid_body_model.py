@@ -55,6 +55,7 @@ from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 from refuel_sim_node.rigid_body_equations import (
     N_INPUTS,
     N_STATES,
+    PointLinearization,
     airframe_constants,
     compile_kernels,
     complex_step_jacobians,
@@ -197,6 +198,21 @@ class RigidBodyModel:
         All k x 17 complex-step rows go through one compiled loop
         (:func:`~refuel_sim_node.rigid_body_equations.complex_step_jacobians`; the MPC's
         successive linearisation needs seven points per cycle)."""
+        lin = self.linearize_many_with_point(x, u, wind_ned_mps, wake_p_radps)
+        return lin.xdot, lin.a, lin.b
+
+    def linearize_many_with_point(
+        self,
+        x: FloatArray,
+        u: FloatArray,
+        wind_ned_mps: npt.ArrayLike | None = None,
+        wake_p_radps: float = 0.0,
+        point_body_m: FloatArray | None = None,
+    ) -> PointLinearization:
+        """:meth:`linearize_many` plus the NED velocity and offset of the body point
+        ``point_body_m`` (3,) FRD [m] (e.g. the probe tip) and their state partials, from the
+        same complex-step evaluations (see :class:`~refuel_sim_node.rigid_body_equations.
+        PointLinearization`)."""
         x0 = np.asarray(x, dtype=float)
         u0 = np.asarray(u, dtype=float)
         if x0.ndim != 2 or x0.shape[1] != N_STATES or u0.shape != (x0.shape[0], N_INPUTS):
@@ -204,7 +220,7 @@ class RigidBodyModel:
                              f"{x0.shape} and {u0.shape}")
         wind = np.zeros(3) if wind_ned_mps is None else np.asarray(wind_ned_mps, float).reshape(3)
         return complex_step_jacobians(self._constants, x0, u0, wind, float(wake_p_radps),
-                                      COMPLEX_STEP)
+                                      COMPLEX_STEP, point_body_m)
 
     def jacobians(
         self,
