@@ -20,7 +20,7 @@ U_MIN = np.array([-0.4, -0.4, -0.4, -0.4])
 #: Agreement required between solvers: 1e-3 of the smallest rate step (du_max = 0.05).
 AGREEMENT_TOL = 5e-5
 #: Agreement on the (ill-conditioned) docking-model QPs [rad]; see the test's docstring.
-DOCKING_AGREEMENT_TOL_RAD = 2e-4
+DOCKING_AGREEMENT_TOL_RAD = 2e-5
 
 
 def _builder() -> CondensedQpBuilder:
@@ -88,8 +88,9 @@ def test_clarabel_agrees_with_daqp_on_docking_model_problems() -> None:
 
     These Hessians are far worse conditioned (cond(P) about 1e6: the elevator moves the tip
     fastest) than the random ones above, so at Clarabel's 1e-10 tolerances an increment next to
-    an active bound may differ from DAQP's by up to about 1e-4 rad (measured: 1.2e-4 in 1 of
-    these 60 problems, median 3e-9): 2e-4 rad is 0.2 % of one 6° rate step. The optimal costs
+    an active bound may differ from DAQP's by a few 1e-6 rad (measured with the shipped settings,
+    equilibration and refinement off: 3.8e-6 at most over these 60 problems, median 6e-10; with
+    both on 6.4e-6, median 3e-9): 2e-5 rad is 0.02 % of one 6° rate step. The optimal costs
     must agree to 1e-8 relative."""
     from refuel_ampc_node.controller import AmpcController
     from refuel_ampc_node.params import AmpcParams

@@ -116,6 +116,13 @@ class ClarabelBackend:
     ``tol`` sets the gap and feasibility tolerances: at Clarabel's default 1e-8 the increments
     next to an active bound still differ from an active-set solver's by up to 5e-5 (measured on
     random condensed MPC problems); 1e-10 brings that below 2e-6 for about one more iteration.
+    ``equilibrate`` and ``iterative_refinement`` are Clarabel's Ruiz equilibration and KKT
+    refinement, both off by default: on 300 QPs of the shipped closed loop
+    (``python -m refuel_ampc_node.benchmarks`` loop) the solve took 0.12 ms at the median with
+    both off against 0.26 ms with both on (7 iterations instead of 10), and its increments came
+    closer to DAQP's active-set solution (largest difference 1.9e-5 against 1.2e-4 rad, median
+    2e-11 against 6e-9): the condensed problems are already well scaled (box rows of 0 and 1,
+    P from weighted predictions), and equilibrating them only moved the tolerances.
     """
 
     n_vars: int
@@ -123,6 +130,8 @@ class ClarabelBackend:
     time_limit_s: float
     max_iter: int = DEFAULT_MAX_ITERATIONS
     tol: float = 1e-10
+    equilibrate: bool = False
+    iterative_refinement: bool = False
     name: str = CLARABEL
     _solver: Any = field(init=False, default=None, repr=False)
     _p_rows: npt.NDArray[np.int64] = field(init=False, repr=False)
@@ -159,6 +168,8 @@ class ClarabelBackend:
         settings.tol_gap_abs = self.tol
         settings.tol_gap_rel = self.tol
         settings.tol_feas = self.tol
+        settings.equilibrate_enable = self.equilibrate
+        settings.iterative_refinement_enable = self.iterative_refinement
         self._settings = settings
 
     def _p_values(self, p: FloatArray) -> FloatArray:
