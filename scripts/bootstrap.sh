@@ -20,3 +20,7 @@ if [ ! -f "$stamp" ]; then
   .venv/bin/python -m pip install --quiet -e ".[$extras]"
   touch "$stamp"
 fi
+# Compile the receiver's state equations once (Numba caches the machine code beside
+# refuel_sim_node/rigid_body_equations.py): without this the first node processes of a run would
+# each spend several seconds compiling at start-up. A no-op (under a second) once cached.
+.venv/bin/python -c "from refuel_sim_node.rigid_body_model import RigidBodyModel; RigidBodyModel()"

@@ -73,7 +73,7 @@ def _stop_on_signals(stop: threading.Event) -> Iterator[None]:
             signal.signal(s, h)
 
 
-def _wait_for_subscribers(node: object, publishers: dict[str, object], timeout_s: float) -> None:
+def _wait_for_subscribers(node: object, publishers: Mapping[str, object], timeout_s: float) -> None:
     """Give discovery up to ``timeout_s`` to match the subscriptions the graph shows.
 
     Returns early once at least ``MIN_MATCH_WAIT_S`` has passed and every publisher has been
