@@ -147,7 +147,7 @@ def test_shipped_controller_commands_stay_in_limits_over_random_states() -> None
             assert np.all(np.abs(cmd[:3] - prev[:3]) <= ctrl.du_max[:3] / 5.0 + 1e-9)
         prev = cmd
     assert len(horizons) > 50
-    steps = sorted(ctrl._ltv_steps)
+    steps = ctrl._ltv_steps.tolist()
     assert len(steps) == 6
     for model, horizon in horizons:
         assert len(horizon) == params.np_steps

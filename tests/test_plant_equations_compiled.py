@@ -163,6 +163,21 @@ def test_rotation_elements_match_the_shared_frames_module() -> None:
                                    atol=1e-15)
 
 
+def test_wrong_shapes_raise_before_the_compiled_loops(model: RigidBodyModel) -> None:
+    """The compiled loops do not check bounds: the wrappers reject wrong shapes first."""
+    c = airframe_constants(model.aircraft, model.density_kgpm3, model.gravity_mps2)
+    x = np.zeros((2, N_STATES))
+    x[:, 0] = 120.0
+    with pytest.raises(ValueError, match="x must be"):
+        derivatives_rows(c, x[:, :12], np.zeros((2, N_INPUTS)), np.zeros((2, 3)), np.zeros(2))
+    with pytest.raises(ValueError, match="wind must be"):
+        derivatives_rows(c, x, np.zeros((2, N_INPUTS)), np.zeros((1, 3)), np.zeros(2))
+    with pytest.raises(ValueError, match="x must be"):
+        complex_step_jacobians(c, x, np.zeros((3, N_INPUTS)), np.zeros(3), 0.0, COMPLEX_STEP)
+    with pytest.raises(ValueError):
+        derivatives_point(c, x[0, :12], np.zeros(N_INPUTS), np.zeros(3), 0.0)
+
+
 def test_compile_kernels_is_idempotent(model: RigidBodyModel) -> None:
     c = airframe_constants(model.aircraft, model.density_kgpm3, model.gravity_mps2)
     compile_kernels(c)

@@ -61,14 +61,14 @@ DROGUE_START_AHEAD_M = 30.0
 #: MPC cycles flown before the timed ones in each process (not counted): the first ~100 cycles
 #: of a fresh interpreter run about 30 % slower (median 1.96 against 1.48 ms, measured), the cost
 #: of first calls (lazy imports, allocator growth, cold caches), not of the steady cycle the
-#: 50 ms deadline applies to; later loops in the same process show no such start.
+#: MPC period (dt_s, 100 ms) bounds; later loops in the same process show no such start.
 WARM_UP_CYCLES = 150
-#: Timed cycles per block for the block statistics (``*_p99_block_median_ms``): 200 cycles are
-#: 20 s of docking and long enough for a p99 of 2 samples; on these shared 2-core machines the
-#: host slows whole stretches of seconds (every part of the cycle at once, the compiled Clarabel
-#: solve included, and the thread's CPU time as much as its wall time: measured), so the median
-#: over blocks of each block's p99 is the cycle's own tail and the largest block's p99 the
-#: machine's worst stretch.
+#: Timed cycles per block for the block statistics (``*_p99_block_median_ms``): 200 cycles
+#: are 20 s of docking, and a block's p99 rests on its 2 slowest cycles. On these shared 2-core
+#: machines the host slows whole stretches of seconds (every part of the cycle at once, the
+#: compiled Clarabel solve included, and the thread's CPU time as much as its wall time:
+#: measured), so the median over blocks of each block's p99 is the cycle's own tail and the
+#: largest block's p99 the machine's worst stretch.
 BLOCK_CYCLES = 200
 
 

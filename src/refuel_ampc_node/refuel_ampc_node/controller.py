@@ -201,14 +201,13 @@ class AmpcController:
         #: Output columns of the bank and the lateral body velocity (None without a weight).
         self._bank_output = self._output_column(bank_state)
         self._dv_output = self._output_column(int(IDX_VEL.start or 0) + 1)
-        #: Horizon steps linearised again (ltv_points evenly spaced, step 0 excluded).
-        self._ltv_steps = frozenset(round(k * p.np_steps / (p.ltv_points + 1))
-                                    for k in range(1, p.ltv_points + 1))
-        ordered = np.array(sorted(self._ltv_steps), dtype=np.intp)
-        #: The same steps in order (L,), and per horizon step (Np,) the row of the cycle's
-        #: batch whose model predicts it (0: this cycle's point; l: the l-th of those steps).
-        self._ltv_order = ordered
-        self._horizon_rows = np.searchsorted(ordered, np.arange(p.np_steps), side="right")
+        #: Horizon steps linearised again (L = ltv_points, evenly spaced, step 0 excluded), in
+        #: order, and per horizon step (Np,) the row of the cycle's batch whose model predicts
+        #: it (0: this cycle's point; l: the l-th of those steps).
+        self._ltv_steps = np.array(sorted({round(k * p.np_steps / (p.ltv_points + 1))
+                                           for k in range(1, p.ltv_points + 1)}), dtype=np.intp)
+        self._horizon_rows = np.searchsorted(self._ltv_steps, np.arange(p.np_steps),
+                                             side="right")
         self.last_diagnostics: AmpcDiagnostics | None = None
         self.rejected_inputs = 0
         #: Cycles of this run slower than dt_s (wall clock; reported, never acted on).
@@ -396,7 +395,7 @@ class AmpcController:
             return None
         p = self.params
         nu = plan.shape[1]
-        last = int(self._ltv_order[-1])
+        last = int(self._ltv_steps[-1])
         # Step i of the rollout applies the increment shifted[i] (the previous plan after its
         # first, then held) on the previous cycle's model i + 1 (its step i + 1 is this
         # cycle's step i); every input and drive term is known before the recursion.
@@ -414,7 +413,7 @@ class AmpcController:
         for i in range(last):
             x_seq[i + 1] = a[i] @ x_seq[i] + drive[i]
         u_all = np.vstack([u_prev_dev[None], u_seq])
-        points = self._ltv_order
+        points = self._ltv_steps
         x_errs = x_seq[points]
         stations = self.nominal_station_ned_m(t + points * p.dt_s)
         return self.model.plant_states(x_errs, stations), x_errs, u_all[points]
@@ -505,10 +504,11 @@ class AmpcController:
         x_terminal = np.zeros(N_ERROR_STATES)
         x_terminal[IDX_TIP] = y_ref[-1, 0:3]
         u_prev_dev = model.input_deviation(u_prev_abs)
-        # What the next cycle rolls the shifted plan out on (a non-finite model: no rollout).
+        # What the next cycle rolls the shifted plan out on (none without the time-varying
+        # prediction, or after a non-finite model).
         self._prev_models = ((horizon if horizon is not None
                               else ModelStack.repeated(lin, p.np_steps))
-                             if lin.is_finite() else None)
+                             if p.ltv_points > 0 and lin.is_finite() else None)
         result = self.optimiser.step(lin, x_err, u_prev_dev, y_ref, self.observer.d_hat, x_target,
                                      x_terminal, horizon)
         u_new = model.input_absolute(result.u)

@@ -266,8 +266,8 @@ class DockingPredictionModel:
         a[:, :n_body, IDX_TIP] = d_pos @ self._t_tanker_to_ned
         # The tip's NED velocity R (V + Omega x r) and offset R r, with their partials, come
         # from the same complex-step evaluations as the dynamics.
-        vel, offset = lin.point[:, 0:3], lin.d_point[:, 3:6]
-        a[:, :n_body, IDX_EULER] -= d_pos @ offset[:, :, _EULER_PLANT]
+        vel, d_offset = lin.point[:, 0:3], lin.d_point[:, 3:6]
+        a[:, :n_body, IDX_EULER] -= d_pos @ d_offset[:, :, _EULER_PLANT]
         t = self._t_ned_to_tanker
         a[:, IDX_TIP, :n_body] = (t @ lin.d_point[:, 0:3][:, :, _BODY_PLANT_ROWS]) * col_scale
         b = np.zeros((k, N_ERROR_STATES, N_INPUTS))

@@ -15,9 +15,10 @@ runs three ways:
 Why compiled: interpreted, the equations cost about 250 NumPy operations per evaluation, and at
 the MPC's 7 x 17 complex-step rows their per-call overhead (about 0.15 ms a cycle), not the
 arithmetic, was the largest single item of the 2 ms cycle budget; compiled, the same rows take
-about 0.03 ms (``python -m refuel_ampc_node.benchmarks``). Numba caches the machine code beside
-this file (``cache=True``), so only a process that finds no cache compiles (a few seconds,
-once); :func:`compile_kernels` does it up front, so that no control cycle pays for it.
+about 0.03 ms (0.05 ms with the call's set-up; ``python -m refuel_ampc_node.benchmarks``).
+Numba caches the machine code beside this file (``cache=True``), so only a process that finds
+no cache compiles (about 6 s, once; ``scripts/bootstrap.sh`` does it at set-up), and
+:func:`compile_kernels` loads or compiles up front, so that no control cycle pays for it.
 """
 
 from __future__ import annotations
@@ -261,9 +262,9 @@ def derivatives_point(
 ) -> FloatArray:
     """x_dot (13,) at one state x (13,), input u (4,), wind (3,) NED [m/s], wake roll rate
     [rad/s]; compiled."""
-    xs = np.asarray(x, dtype=np.float64)
-    us = np.asarray(u, dtype=np.float64)
-    ws = np.asarray(wind_ned_mps, dtype=np.float64)
+    xs = np.asarray(x, dtype=np.float64).reshape(N_STATES)
+    us = np.asarray(u, dtype=np.float64).reshape(N_INPUTS)
+    ws = np.asarray(wind_ned_mps, dtype=np.float64).reshape(3)
     return np.array(_point_kernel(
         c, xs[0], xs[1], xs[2], xs[3], xs[4], xs[5], xs[9], xs[10], xs[11], xs[12],
         us[0], us[1], us[2], us[3], ws[0], ws[1], ws[2], float(wake_p_radps)))
@@ -287,6 +288,10 @@ def derivatives_rows(
     us = np.ascontiguousarray(u, dtype=dtype)
     ws = np.ascontiguousarray(wind_ned_mps, dtype=dtype)
     wk = np.ascontiguousarray(wake_p_radps, dtype=dtype)
+    _check_rows(xs, us)
+    if ws.shape != (xs.shape[0], 3) or wk.shape != (xs.shape[0],):
+        raise ValueError(f"wind must be (k, 3) and the wake rate (k,); got {ws.shape} and "
+                         f"{wk.shape}")
     out = np.empty((xs.shape[0], N_STATES), dtype=dtype)
     _rows_kernel(c, xs, us, ws, wk, out)
     return cast("FloatArray | ComplexArray", out)
@@ -364,12 +369,21 @@ def complex_step_jacobians(
     ws = np.ascontiguousarray(wind_ned_mps, dtype=np.float64).reshape(3)
     r = (np.zeros(3) if point_body_m is None
          else np.ascontiguousarray(point_body_m, dtype=np.float64).reshape(3))
+    _check_rows(xs, us)
     k = xs.shape[0]
     out = PointLinearization(np.empty((k, N_STATES)), np.empty((k, N_STATES, N_STATES)),
                              np.empty((k, N_STATES, N_INPUTS)), np.empty((k, N_POINT_OUTPUTS)),
                              np.empty((k, N_POINT_OUTPUTS, N_STATES)))
     _complex_step_kernel(c, xs, us, ws, float(wake_p_radps), float(step), r, *out)
     return out
+
+
+def _check_rows(x: npt.NDArray[Any], u: npt.NDArray[Any]) -> None:
+    """Raise ValueError unless x is (k, 13) and u (k, 4): the compiled loops do not check
+    bounds, so a wrong shape would read past the arrays instead of failing."""
+    if x.ndim != 2 or x.shape[1] != N_STATES or u.shape != (x.shape[0], N_INPUTS):
+        raise ValueError(f"x must be (k, {N_STATES}) and u (k, {N_INPUTS}); got {x.shape} and "
+                         f"{u.shape}")
 
 
 _compiled = threading.Event()
