@@ -14,6 +14,7 @@ from refuel_sim_node.rigid_body_equations import (
     N_STATES,
     airframe_constants,
     body_to_ned_elements,
+    body_to_ned_many,
     compile_kernels,
     complex_step_jacobians,
     derivatives_point,
@@ -149,13 +150,13 @@ def test_non_finite_input_gives_non_finite_rows_not_an_error(model: RigidBodyMod
 
 
 def test_rotation_elements_match_the_shared_frames_module() -> None:
-    """body_to_ned_elements (scalars and arrays) against refuel_core.frames.dcm_body_to_ned."""
+    """body_to_ned_many (arrays) and body_to_ned_elements (scalars) against
+    refuel_core.frames.dcm_body_to_ned."""
     from refuel_core.frames import dcm_body_to_ned
 
     rng = np.random.default_rng(18)
     euler = rng.uniform(-1.5, 1.5, size=(20, 3))
-    rows = np.stack(body_to_ned_elements(euler[:, 0], euler[:, 1], euler[:, 2]),
-                    axis=-1).reshape(-1, 3, 3)
+    rows = body_to_ned_many(euler)
     for e, r in zip(euler, rows, strict=True):
         reference = dcm_body_to_ned(*e)
         np.testing.assert_allclose(r, reference, atol=1e-15)
@@ -176,6 +177,35 @@ def test_wrong_shapes_raise_before_the_compiled_loops(model: RigidBodyModel) -> 
         complex_step_jacobians(c, x, np.zeros((3, N_INPUTS)), np.zeros(3), 0.0, COMPLEX_STEP)
     with pytest.raises(ValueError):
         derivatives_point(c, x[0, :12], np.zeros(N_INPUTS), np.zeros(3), 0.0)
+
+
+def test_a_control_cycle_compiles_nothing() -> None:
+    """Every kernel specialisation the AMPC's cycle uses is prepared at construction: after
+    cycles of the closed loop (the first time-varying one included) no kernel gained one. A
+    specialisation prepared only at its first call costs milliseconds inside that cycle (a
+    strided column once took 8.6 ms). In a fresh interpreter, so that this file's interpreted
+    references (which make specialisations of their own) cannot hide one."""
+    import json
+    import subprocess
+    import sys
+
+    script = """
+import json
+import refuel_sim_node.rigid_body_equations as equations
+from refuel_ampc_node.benchmarks import closed_loop_timings
+from refuel_ampc_node.params import load_ampc_params
+from refuel_sim_node.rigid_body_model import RigidBodyModel
+kernels = ("_point_kernel", "_rows_kernel", "_complex_step_kernel", "body_to_ned_elements")
+RigidBodyModel()
+before = {k: len(getattr(equations, k).signatures) for k in kernels}
+closed_loop_timings(5, load_ampc_params())
+after = {k: len(getattr(equations, k).signatures) for k in kernels}
+print(json.dumps([before, after]))
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True, timeout=240)
+    before, after = json.loads(out.stdout.strip().splitlines()[-1])
+    assert after == before
 
 
 def test_compile_kernels_is_idempotent(model: RigidBodyModel) -> None:

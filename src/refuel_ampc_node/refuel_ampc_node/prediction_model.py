@@ -57,7 +57,7 @@ import numpy.typing as npt
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import AircraftState
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
-from refuel_sim_node.rigid_body_equations import body_to_ned_elements
+from refuel_sim_node.rigid_body_equations import body_to_ned_many
 from refuel_sim_node.rigid_body_model import (
     N_INPUTS,
     RigidBodyModel,
@@ -196,10 +196,7 @@ class DockingPredictionModel:
         x = np.repeat(op.x_trim[None], x_err.shape[0], axis=0)
         x[:, _BODY_PLANT_ROWS] += x_err[:, : N_ERROR_STATES - 3] / self._scale
         tip = p_nom_ned_m + x_err[:, IDX_TIP] @ self._t_tanker_to_ned.T
-        e = body_to_ned_elements(x[:, _EULER_PLANT.start], x[:, _EULER_PLANT.start + 1],
-                                 x[:, _EULER_PLANT.start + 2])
-        r = np.stack(e, axis=-1).reshape(-1, 3, 3)
-        x[:, _POS_PLANT_ROWS] = tip - r @ self.tip_body_m
+        x[:, _POS_PLANT_ROWS] = tip - body_to_ned_many(x[:, _EULER_PLANT]) @ self.tip_body_m
         return x
 
     def error_state_from_record(self, state: AircraftState, p_nom_ned_m: FloatArray) -> FloatArray:

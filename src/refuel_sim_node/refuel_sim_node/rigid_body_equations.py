@@ -144,6 +144,18 @@ def body_to_ned_elements(phi: Any, theta: Any, psi: Any) -> tuple[Any, ...]:
             -sth, sph * cth, cph * cth)
 
 
+def body_to_ned_many(euler_rad: FloatArray) -> FloatArray:
+    """R_b^n (k, 3, 3) of k attitudes (k, 3) [rad] (phi, theta, psi), through the compiled
+    :func:`body_to_ned_elements` on contiguous columns (the one array specialisation
+    :func:`compile_kernels` prepares: a strided column would make Numba load another at the first
+    call, in a control cycle)."""
+    e = np.asarray(euler_rad, dtype=np.float64)
+    if e.ndim != 2 or e.shape[1] != 3:
+        raise ValueError(f"euler_rad must be (k, 3), got {e.shape}")
+    cols = np.ascontiguousarray(e.T)
+    return np.stack(body_to_ned_elements(cols[0], cols[1], cols[2]), axis=-1).reshape(-1, 3, 3)
+
+
 def state_derivatives(
     c: AirframeConstants, ub: Any, vb: Any, wb: Any, p: Any, q: Any, r: Any,
     phi: Any, theta: Any, psi: Any, thrust: Any,
@@ -408,5 +420,5 @@ def compile_kernels(c: AirframeConstants) -> None:
         derivatives_rows(c, x, u, wind, wake)
         derivatives_rows(c, x.astype(np.complex128), u.astype(np.complex128), wind, wake)
         complex_step_jacobians(c, x, u, wind[0], 0.0, 1e-30)
-        body_to_ned_elements(wake, wake, wake)
+        body_to_ned_many(np.zeros((1, 3)))
         _compiled.set()
