@@ -100,7 +100,8 @@ CONTRACT: dict[str, list[tuple[str, str]]] = {
     "SolverStatus": [
         ("header", "std_msgs/msg/Header"), ("step", "uint64"), ("status", "uint8"),
         ("solver", "string"), ("solve_time_ms", "float64"), ("iterations", "int32"),
-        ("cost", "float64"), ("d_hat", "float64[]"),
+        ("cost", "float64"), ("d_hat", "float64[]"), ("cycle_time_ms", "float64"),
+        ("closure_ref_mps", "float64"), ("wave_offs", "uint32"),
     ],
 }
 STATUS_CONSTANTS = {

@@ -95,9 +95,11 @@ _SOURCE_STATUS = {
 class AmpcDiagnostics:
     """What one MPC cycle did (the node publishes it on /ampc/diagnostics).
 
-    ``d_hat`` (13,) observer estimate [error-state units per step]; ``y`` (6,) measured output
-    and ``y_ref`` (6,) its reference at the cycle [m, m/s, tanker frame relative to the drogue
-    for position: y - y_ref is the tracking error]; times are wall clock [ms].
+    ``d_hat`` (13,) observer estimate [error-state units per step]; ``error_tanker_m`` (3,) the
+    probe tip minus the drogue, X less the planned closure offset [m, tanker frame];
+    ``closure_ref_mps`` the planned closure speed [m/s] (negative while waving off) and
+    ``wave_offs`` the wave-offs flown since the reset; times are wall clock [ms] except
+    ``cycle_cpu_time_ms`` (the thread's CPU time).
     """
 
     t_s: float
@@ -120,6 +122,7 @@ class AmpcDiagnostics:
     detail: str
     deadline_misses: int = 0
     cycle_cpu_time_ms: float = math.nan
+    wave_offs: int = 0
 
 
 def _limits(aircraft: ReceiverParams, params: AmpcParams) -> tuple[FloatArray, FloatArray,
@@ -546,7 +549,7 @@ class AmpcController:
             closure_ref_mps=self._profile.speed_mps,
             fallbacks=self.optimiser.fallbacks, rejected_inputs=self.rejected_inputs,
             detail=self._detail, deadline_misses=self.deadline_misses,
-            cycle_cpu_time_ms=cycle_cpu_s * 1e3,
+            cycle_cpu_time_ms=cycle_cpu_s * 1e3, wave_offs=self._profile.wave_offs,
         )
         self._cycle += 1
 

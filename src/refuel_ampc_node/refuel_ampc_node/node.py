@@ -2,8 +2,8 @@
 
 Subscribes ``/receiver/state`` and ``/drogue/state`` (lockstep, through the shared
 ControllerHost), publishes ``/ampc/actuator_cmd`` and ``/ampc/diagnostics`` (solver status,
-solve time, iterations, cost, d_hat). Parameters: ``ampc_node: ros__parameters:`` =
-:class:`~refuel_ampc_node.params.AmpcParams`.
+solve time, iterations, cost, d_hat, cycle time, planned closure speed, wave-offs). Parameters:
+``ampc_node: ros__parameters:`` = :class:`~refuel_ampc_node.params.AmpcParams`.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from refuel_graph.runtime import Node, Publisher
 from refuel_msgs_py import convert
 from refuel_msgs_py.gen.refuel_msgs import SolverStatus
 
-from refuel_ampc_node.controller import AmpcController
+from refuel_ampc_node.controller import AmpcController, AmpcDiagnostics
 from refuel_ampc_node.params import AmpcParams
 from refuel_graph import qos
 
@@ -62,17 +62,26 @@ class AmpcNode:
         d = self.controller.last_diagnostics
         if d is None:
             return []
-        msg = SolverStatus(
-            header=convert.header(t_s, frame_id=""),
-            step=step,
-            status=convert.STATUS_CODES[output.status],
-            solver=f"{d.solver}:{d.solve_status}",
-            solve_time_ms=d.solve_time_ms,
-            iterations=d.iterations,
-            cost=d.cost,
-            d_hat=[float(v) for v in d.d_hat],
-        )
-        return [(self.pub_diag, msg)]
+        return [(self.pub_diag, diagnostics_msg(step, t_s, output, d))]
+
+
+def diagnostics_msg(step: int, t_s: float, output: ControlOutput,
+                    d: AmpcDiagnostics) -> SolverStatus:
+    """The /ampc/diagnostics message of the last MPC cycle ``d`` at lockstep ``step`` and time
+    ``t_s`` [s]; ``output``'s status is the one the command carried."""
+    return SolverStatus(
+        header=convert.header(t_s, frame_id=""),
+        step=step,
+        status=convert.STATUS_CODES[output.status],
+        solver=f"{d.solver}:{d.solve_status}",
+        solve_time_ms=d.solve_time_ms,
+        iterations=d.iterations,
+        cost=d.cost,
+        d_hat=[float(v) for v in d.d_hat],
+        cycle_time_ms=d.cycle_time_ms,
+        closure_ref_mps=d.closure_ref_mps,
+        wave_offs=d.wave_offs,
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -209,5 +209,11 @@ MSG_DEFINITIONS: dict[str, str] = {
         'QP objective value\n'
         'float64[] d_hat                       # [state-derivative units of the p'
         'rediction model] incremental-observer disturbance estimate\n'
+        'float64 cycle_time_ms                 # [ms, wall clock] whole MPC cycle'
+        ': linearise, condense and solve\n'
+        'float64 closure_ref_mps               # [m/s] planned closure speed alon'
+        "g the tanker's track now; negative while waving off\n"
+        'uint32 wave_offs                      # [-] wave-offs flown since the co'
+        "ntroller's reset\n"
     ),
 }

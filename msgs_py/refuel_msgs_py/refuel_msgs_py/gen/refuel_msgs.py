@@ -164,3 +164,6 @@ class SolverStatus(IdlStruct, typename="refuel_msgs::msg::dds_::SolverStatus_"):
     iterations: _t.int32 = 0
     cost: _t.float64 = 0.0
     d_hat: _Annotated[list[float], _t.sequence[_t.float64]] = _field(default_factory=list)
+    cycle_time_ms: _t.float64 = 0.0
+    closure_ref_mps: _t.float64 = 0.0
+    wave_offs: _t.uint32 = 0
