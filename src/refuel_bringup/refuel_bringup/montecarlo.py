@@ -18,6 +18,7 @@ from typing import TypeVar
 
 import numpy as np
 from refuel_core.scenario import MissionPhase, ScenarioParams
+from refuel_core.threads import limit_math_threads
 
 from refuel_bringup.evaluation import DockingMetrics, compute_metrics, wilson_interval
 
@@ -80,7 +81,9 @@ def map_with_progress(
                 results.append(fn(job))
                 bar.update()
         else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
+            # One math thread per worker: workers x BLAS threads would oversubscribe the cores
+            # (refuel_core.threads).
+            with ProcessPoolExecutor(max_workers=workers, initializer=limit_math_threads) as pool:
                 for result in pool.map(fn, jobs):
                     results.append(result)
                     bar.update()

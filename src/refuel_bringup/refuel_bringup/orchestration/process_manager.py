@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from types import FrameType, TracebackType
 from typing import IO, Protocol, TextIO
 
+from refuel_core.threads import single_thread_environment
 from refuel_graph.graph import EndpointInfo, GraphSnapshot
 from refuel_graph.qos import compatible
 
@@ -227,7 +228,8 @@ class ProcessManager:
 
     # -- lifecycle ---------------------------------------------------------------------------
     def _environment(self, spec: NodeSpec) -> dict[str, str]:
-        env = dict(os.environ)
+        # One math thread per node process unless the caller says otherwise (refuel_core.threads).
+        env = single_thread_environment(os.environ)
         env.update(dict(self.description.env))
         env.update(dict(spec.env))
         # Line-by-line output so prefixed logs interleave in time order.
