@@ -507,11 +507,16 @@ class AmpcController:
         x_terminal = np.zeros(N_ERROR_STATES)
         x_terminal[IDX_TIP] = y_ref[-1, 0:3]
         u_prev_dev = model.input_deviation(u_prev_abs)
-        # What the next cycle rolls the shifted plan out on (none without the time-varying
-        # prediction, or after a non-finite model).
-        self._prev_models = ((horizon if horizon is not None
-                              else ModelStack.repeated(lin, p.np_steps))
-                             if p.ltv_points > 0 and lin.is_finite() else None)
+        # What the next cycle rolls the shifted plan out on: this cycle's horizon (all of it
+        # finite, _linearise checked), else this model repeated; none without the time-varying
+        # prediction or after a non-finite model.
+        if p.ltv_points == 0:
+            self._prev_models = None
+        elif horizon is not None:
+            self._prev_models = horizon
+        else:
+            self._prev_models = (ModelStack.repeated(lin, p.np_steps) if lin.is_finite()
+                                 else None)
         result = self.optimiser.step(lin, x_err, u_prev_dev, y_ref, self.observer.d_hat, x_target,
                                      x_terminal, horizon)
         u_new = model.input_absolute(result.u)
