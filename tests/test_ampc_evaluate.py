@@ -5,6 +5,7 @@ crossed, the AMPC's counters and the breakaway reasons. Synthetic per-run metric
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 from refuel_ampc_node.evaluate_docking import (
@@ -105,3 +106,21 @@ def test_a_slow_crossing_is_judged_along_the_tilted_plane_normal() -> None:
     assert v_rel[2] < 0.0  # the probe sinks relative to the drogue: what costs the closure
     summary = summarise([record])
     assert (summary["closure_too_slow"], summary["closure_too_fast"]) == (1, 0)
+
+
+def test_outputs_include_the_closure_plot(tmp_path: Path) -> None:
+    """write_outputs writes the CSV with the judged closure and the three plots."""
+    from refuel_ampc_node.evaluate_docking import write_outputs
+
+    records = [
+        _record(0, _metrics(True, 0.1, 0.9), 0, 1.5, closure_normal=0.85, tilt=20.0),
+        _record(1, _metrics(False, 0.2, 0.6), 0, 1.5, closure_normal=0.45, tilt=10.0),
+        _record(2, _metrics(False, math.nan, math.nan, "lateral_error_too_large"), 0, 1.5),
+    ]
+    csv_path, _ = write_outputs(records, summarise(records), tmp_path, "synthetic")
+    header, *rows = csv_path.read_text(encoding="utf-8").splitlines()
+    assert header.split(",")[-2:] == ["closure_normal_mps", "plane_tilt_deg"]
+    assert rows[1].split(",")[-2:] == ["0.45", "10.0"]
+    for name in ("campaign.png", "docking.png", "closure.png"):
+        data = (tmp_path / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000

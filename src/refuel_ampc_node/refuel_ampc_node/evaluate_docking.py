@@ -21,8 +21,9 @@ With no overrides the runs are the shared runner's runs (same seeds, same trajec
   cycles beyond ±25° or 60°/s before the actuators clip).
 
 Prints the shared summary table (success with its Wilson 95 % interval) plus the AMPC figures and
-writes ``runs.csv`` (the shared columns plus the AMPC's), ``campaign.png`` (the shared plot) and
-``docking.png`` (Y/Z error traces) into ``--out``. Runs go to a process pool (``--workers``,
+writes ``runs.csv`` (the shared columns plus the AMPC's), ``campaign.png`` (the shared plot),
+``docking.png`` (Y/Z error traces) and ``closure.png`` (the judged closure against the one along
+the track and the plane's tilt) into ``--out``. Runs go to a process pool (``--workers``,
 default 2).
 """
 
@@ -257,7 +258,8 @@ def format_summary(summary: dict[str, float], scenario_name: str,
 def write_outputs(records: Sequence[RunRecord], summary: dict[str, float], out: Path,
                   scenario_name: str) -> tuple[Path, Path]:
     """``runs.csv`` (shared columns plus the AMPC's), ``campaign.png`` (the shared miss/closure
-    plot) and ``docking.png`` (Y/Z error traces to the first crossing)."""
+    plot), ``docking.png`` (Y/Z error traces to the first crossing) and ``closure.png``
+    (:func:`plot_closures`); returns the CSV's and docking.png's paths."""
     from refuel_bringup.montecarlo import plot_campaign
 
     out.mkdir(parents=True, exist_ok=True)
@@ -300,7 +302,39 @@ def write_outputs(records: Sequence[RunRecord], summary: dict[str, float], out: 
     png_path = out / "docking.png"
     fig.savefig(png_path, dpi=120)
     plt.close(fig)
+    plot_closures(records, out / "closure.png", scenario_name)
     return csv_path, png_path
+
+
+def plot_closures(records: Sequence[RunRecord], path: Path, scenario_name: str) -> None:
+    """``closure.png``: per crossing, the judged closure (along the capture plane's normal)
+    against the one along the tanker's track, and against the plane's tilt; the DESIGN §5
+    window shaded; successes green, failures red."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    crossed = [r for r in records if math.isfinite(r.closure_normal_mps)]
+    colours = ["tab:green" if r.result.metrics.success else "tab:red" for r in crossed]
+    normal = [r.closure_normal_mps for r in crossed]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    axes[0].scatter([r.result.metrics.closure_speed_mps for r in crossed], normal, c=colours,
+                    s=14)
+    axes[0].set_xlabel("closure along the tanker's track [m/s]")
+    top = max([CLOSURE_SPEED_MAX_MPS + 0.5, *normal])
+    axes[0].plot([0.0, top], [0.0, top], color="k", lw=0.5, ls=":")
+    axes[1].scatter([r.plane_tilt_deg for r in crossed], normal, c=colours, s=14)
+    axes[1].set_xlabel("capture plane's tilt below the track [deg]")
+    axes[0].set_ylabel("closure along the plane's normal (judged) [m/s]")
+    for ax in axes:
+        ax.axhspan(CLOSURE_SPEED_MIN_MPS, CLOSURE_SPEED_MAX_MPS, color="tab:green", alpha=0.08)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"AMPC docking, scenario {scenario_name}: closure at the first crossing "
+                 f"({len(crossed)} crossings; shaded: the 0.5-1.5 m/s window)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -337,7 +371,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(markdown_table([shared_summarise([r.result for r in records])]))
     print(format_summary(summary, label, breakaway_reasons(records)))
     csv_path, png_path = write_outputs(records, summary, args.out, label)
-    print(f"  wrote {csv_path} and {png_path} ({time.perf_counter() - start:.0f} s)")
+    print(f"  wrote {csv_path}, {png_path} and closure.png, campaign.png beside them "
+          f"({time.perf_counter() - start:.0f} s)")
     return 0
 
 
