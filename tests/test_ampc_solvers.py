@@ -162,3 +162,20 @@ def test_unknown_solver_name_fails_at_construction() -> None:
         make_backend("no_such_solver", n_vars=4, cumulative=np.eye(4), time_limit_s=0.01)
     with pytest.raises(ValueError, match="time_limit_s"):
         make_backend("clarabel", n_vars=4, cumulative=np.eye(4), time_limit_s=0.0)
+
+
+def test_block_p99_is_the_median_and_largest_of_the_blocks_p99() -> None:
+    """The benchmark's block statistic: 5 blocks of 100 samples, one of them a slow stretch;
+    the median of the blocks' p99 ignores that stretch, the largest reports it."""
+    from refuel_ampc_node.benchmarks import block_p99_ms
+
+    rng = np.random.default_rng(31)
+    blocks = [rng.uniform(1.0, 1.2, 100) for _ in range(5)]
+    blocks[3] = blocks[3] + 2.0  # the host's slow stretch
+    times = np.concatenate(blocks)
+    per_block = sorted(float(np.percentile(b, 99)) for b in blocks)
+    median, largest = block_p99_ms(times, block=100)
+    assert median == per_block[2] and largest == per_block[-1]
+    assert median < 1.2 < 3.0 < largest
+    # Fewer samples than a block: one block, the plain p99.
+    assert block_p99_ms(times[:50], block=100) == (float(np.percentile(times[:50], 99)),) * 2

@@ -12,7 +12,7 @@ runs three ways:
 * compiled by Numba as a loop over k rows of float or complex values (:func:`derivatives_rows`,
   the batched complex-step Jacobians of the MPC's successive linearisation).
 
-Why compiled: interpreted, the equations cost about 250 NumPy operations per evaluation, and at
+Why compiled: interpreted, the equations cost 234 NumPy ufunc calls per evaluation, and at
 the MPC's 7 x 17 complex-step rows their per-call overhead (about 0.15 ms a cycle), not the
 arithmetic, was the largest single item of the 2 ms cycle budget; compiled, the same rows take
 about 0.03 ms (0.05 ms with the call's set-up; ``python -m refuel_ampc_node.benchmarks``).

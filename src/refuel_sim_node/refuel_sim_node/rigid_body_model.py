@@ -152,10 +152,9 @@ class RigidBodyModel:
         wake_p_radps: float = 0.0,
     ) -> FloatArray:
         """x_dot (13,) for state x (13,), input u (4,), uniform wind (3,) NED [m/s]."""
-        wind = np.zeros(3) if wind_ned_mps is None else wind_ned_mps
-        return derivatives_point(self._constants, np.asarray(x, dtype=float).reshape(N_STATES),
-                                 np.asarray(u, dtype=float).reshape(N_INPUTS),
-                                 np.asarray(wind, dtype=float).reshape(3), float(wake_p_radps))
+        wind = np.zeros(3) if wind_ned_mps is None else np.asarray(wind_ned_mps, dtype=float)
+        return derivatives_point(self._constants, np.asarray(x, dtype=float),
+                                 np.asarray(u, dtype=float), wind, float(wake_p_radps))
 
     def derivatives_batch(
         self,
