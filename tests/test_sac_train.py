@@ -4,6 +4,7 @@ logs and curves; seed layout of training/validation/evaluation."""
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -64,8 +65,12 @@ def test_convergence_episode() -> None:
     assert episodes_to_convergence(rows[:100], window=50) is None
 
 
-def test_sac_training_smoke_and_resume(tmp_path: Path) -> None:
+def test_sac_training_smoke_and_resume(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     out = tmp_path / "run"
+    # SB3 makes an SB3-<date> folder in the temp dir when it configures its own logger.
+    system_tmp = tmp_path / "system_tmp"
+    system_tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(system_tmp))
     base = dict(
         algorithm=Algorithm.SAC,
         seed=1,
@@ -99,6 +104,11 @@ def test_sac_training_smoke_and_resume(tmp_path: Path) -> None:
     assert [int(r["episode"]) for r in rows] == [1, 2, 3]
     assert int(rows[2]["seed"]) == episode_seed(1, 2)
     assert int(rows[2]["timesteps"]) > int(rows[1]["timesteps"])
+    # SB3's training log lands in the run folder, one per (re)start, none in the temp dir.
+    for log in ("sb3_log", "sb3_log_from_episode_2"):
+        header = (out / log / "progress.csv").read_text().splitlines()[0].split(",")
+        assert {"time/total_timesteps", "train/actor_loss", "train/ent_coef"} <= set(header), log
+    assert not list(system_tmp.glob("SB3-*"))
 
 
 def test_turbulence_curriculum_ramps_linearly_to_full() -> None:

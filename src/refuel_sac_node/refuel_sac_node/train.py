@@ -393,6 +393,7 @@ def train(config: TrainConfig) -> dict[str, Any]:
     """Run (or resume) one training run; returns a summary (also in ``summary.json``)."""
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import configure
     from stable_baselines3.common.monitor import Monitor
     from tqdm import tqdm
 
@@ -588,11 +589,22 @@ def train(config: TrainConfig) -> dict[str, Any]:
         if state.episode < config.episodes:
             # An upper bound on steps; the callback stops at the episode budget.
             budget = (config.episodes - state.episode + 1) * params.max_decisions
+            # SB3's own training log (losses, entropy coefficient) as CSV in the run folder, one
+            # file per (re)start so that a resume does not overwrite the first part; without a logger
+            # of our own, learn() would make an empty SB3-<date> folder in the system's temp dir.
+            log_dir = out / ("sb3_log" if start_episode == 0
+                             else f"sb3_log_from_episode_{start_episode}")
+            model.set_logger(configure(str(log_dir), ["csv"]))
             model.learn(
                 total_timesteps=budget,
                 callback=EpisodeLog(),
+                # One row of the SB3 log per episode, beside episodes.csv's.
+                log_interval=1,
                 reset_num_timesteps=start_episode == 0,
             )
+            # The callback ends learn() inside the last episode, before SB3 writes its row.
+            model.logger.record("time/total_timesteps", model.num_timesteps)
+            model.logger.dump(model.num_timesteps)
         model.save(str(out / "final_model.zip"))
     finally:
         bar.close()
