@@ -1,6 +1,7 @@
 """The AMPC campaign wrapper on the shared runner: its summary agrees with the shared
 montecarlo summary (success, Wilson interval, means) and adds median/p95 miss over the runs that
-crossed, the AMPC's counters and the breakaway reasons. Synthetic per-run metrics: no flight."""
+crossed, the AMPC's counters and the breakaway reasons (synthetic per-run metrics); the judged
+closure and the receiver variation on flown paper-scenario seeds."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 from refuel_ampc_node.evaluate_docking import (
     RunRecord,
     breakaway_reasons,
@@ -124,3 +126,45 @@ def test_outputs_include_the_closure_plot(tmp_path: Path) -> None:
     for name in ("campaign.png", "docking.png", "closure.png"):
         data = (tmp_path / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
+
+
+def test_receiver_variation_is_validated_and_names_the_field(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """``-r group.name:=value`` changes one receiver parameter and nothing else; a bad one is
+    refused before any run, naming the field."""
+    from refuel_ampc_node.evaluate_docking import build_receiver, main
+    from refuel_core.params import ParameterError
+    from refuel_sim_node.aircraft_params import RECEIVER
+
+    assert build_receiver(()) is RECEIVER
+    faster = build_receiver(["propulsion.time_constant_s:=0.3"])
+    assert faster.propulsion.time_constant_s == 0.3
+    assert faster.propulsion.max_thrust_n == RECEIVER.propulsion.max_thrust_n
+    assert (faster.mass, faster.aero, faster.actuators) == (
+        RECEIVER.mass, RECEIVER.aero, RECEIVER.actuators)
+    with pytest.raises(ParameterError, match="propulsion"):
+        build_receiver(["propulsion.time_constant_s:=-1.0"])
+    assert main(["--seeds", "1", "-r", "propulsion.tau_s:=1.0"]) == 2
+    assert "propulsion.tau_s" in capsys.readouterr().err
+
+
+def test_a_faster_engine_turns_a_too_fast_crossing_into_a_docking() -> None:
+    """Paper seed 18 crosses on the drogue's axis but far too fast (the basket swings up and aft
+    in the last second, and the probe, following it up, closes along the tilted plane's normal
+    at over 2 m/s): the throttle cannot slow the receiver through the engine's 1 s lag. The same
+    run with a 0.3 s engine (plant and prediction model) docks: the failure is the receiver's
+    X authority, not the controller's aim (package README, "What limits docking")."""
+    from refuel_ampc_node.evaluate_docking import build_receiver, run_seed
+    from refuel_ampc_node.params import load_ampc_params
+    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS
+
+    scenario, params = load_scenario("paper", ()), load_ampc_params()
+    shipped = run_seed(scenario, params, 18)
+    m = shipped.result.metrics
+    assert not m.success and not m.breakaway and m.miss_distance_m <= CAPTURE_RADIUS_M
+    assert shipped.closure_normal_mps > CLOSURE_SPEED_MAX_MPS
+    fast = run_seed(scenario, params, 18, build_receiver(["propulsion.time_constant_s:=0.3"]))
+    assert fast.result.metrics.success
+    assert fast.closure_normal_mps <= CLOSURE_SPEED_MAX_MPS

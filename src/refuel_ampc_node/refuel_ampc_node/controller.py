@@ -472,10 +472,11 @@ class AmpcController:
         return np.asarray(np.clip(np.arctan(-acc / G0_MPS2), -bound, bound))
 
     def _cycle_update(self, receiver: AircraftState, drogue: DrogueState, t: float) -> None:
-        start = time.perf_counter()
         # This thread's CPU time too: on a shared machine the wall time also holds the time the
-        # scheduler gave other processes, the CPU time only what the cycle itself computed.
+        # scheduler gave other processes, the CPU time only what the cycle itself computed. Its
+        # clock is read outside the wall-clock window (a system call the cycle does not need).
         start_cpu = time.thread_time()
+        start = time.perf_counter()
         p = self.params
         model = self.model
         d_pos, d_vel = self._drogue_relative(drogue, t)

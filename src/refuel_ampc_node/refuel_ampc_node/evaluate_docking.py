@@ -44,8 +44,9 @@ import numpy.typing as npt
 from refuel_bringup.montecarlo import RunResult, map_with_progress
 from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
 from refuel_core.frames import ned_to_tanker
-from refuel_core.params import load_params
+from refuel_core.params import ParameterError, load_params
 from refuel_core.scenario import ScenarioParams
+from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 
 from refuel_ampc_node.params import NODE_NAME, AmpcParams, default_params_file
 
@@ -57,6 +58,8 @@ PAPER_SCENARIO = "paper"
 PAPER_SCENARIO_FALLBACK = "default"
 #: Default process count: the machines have two cores.
 DEFAULT_WORKERS = 2
+#: Name the receiver variation's parameters are reported under (``-r name:=value``).
+RECEIVER_VARIATION_NAME = "receiver"
 
 
 @dataclass(frozen=True)
@@ -111,15 +114,26 @@ def build_params(params_file: str | Path | None, overrides: Sequence[str],
                        overrides=[f"tanker_track_rad:={scenario.tanker_track_rad}", *overrides])
 
 
-def run_seed(scenario: ScenarioParams, params: AmpcParams, seed: int) -> RunRecord:
-    """Fly one seeded docking run in this process (the shared in-process runner)."""
+def build_receiver(overrides: Sequence[str]) -> ReceiverParams:
+    """The shipped receiver with ``group.name:=value`` overrides (for example
+    ``propulsion.time_constant_s:=0.3``), validated like every parameter set; the receiver
+    itself when there are none."""
+    if not overrides:
+        return RECEIVER
+    return load_params(ReceiverParams, RECEIVER_VARIATION_NAME, overrides=overrides)
+
+
+def run_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
+             aircraft: ReceiverParams = RECEIVER) -> RunRecord:
+    """Fly one seeded docking run in this process (the shared in-process runner); ``aircraft``
+    is the receiver both the plant and the AMPC's prediction model are built from."""
     from refuel_bringup.evaluation import compute_metrics
     from refuel_bringup.inprocess import run_docking
 
     from refuel_ampc_node.controller import AmpcController
 
-    controller = AmpcController(params)
-    result = run_docking(scenario.with_seed(seed), controller)
+    controller = AmpcController(params, aircraft)
+    result = run_docking(scenario.with_seed(seed), controller, aircraft=aircraft)
     trace = result.trace
     # The controller's cycle times, from its diagnostics after every tick (one per MPC cycle).
     cycle_ms = controller.cycle_times_ms
@@ -156,14 +170,15 @@ def _rmse_x_against_plan(controller: object, t_s: FloatArray, rel: FloatArray,
     return float(np.sqrt(np.mean(err**2)))
 
 
-def _run_star(args: tuple[ScenarioParams, AmpcParams, int]) -> RunRecord:
+def _run_star(args: tuple[ScenarioParams, AmpcParams, int, ReceiverParams]) -> RunRecord:
     return run_seed(*args)
 
 
 def run_campaign(scenario: ScenarioParams, params: AmpcParams, seeds: Sequence[int],
-                 workers: int = DEFAULT_WORKERS, progress: bool = True) -> list[RunRecord]:
+                 workers: int = DEFAULT_WORKERS, progress: bool = True,
+                 aircraft: ReceiverParams = RECEIVER) -> list[RunRecord]:
     """Every seed, in seed order, on ``workers`` processes."""
-    jobs = [(scenario, params, int(s)) for s in seeds]
+    jobs = [(scenario, params, int(s), aircraft) for s in seeds]
     return map_with_progress(_run_star, jobs, workers, "ampc docking", progress)
 
 
@@ -338,7 +353,8 @@ def plot_closures(records: Sequence[RunRecord], path: Path, scenario_name: str) 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """CLI entry point; returns the exit status (0 even when the target is missed)."""
+    """CLI entry point; returns the exit status (0 even when the target is missed, 2 for a
+    parameter at fault)."""
     ap = argparse.ArgumentParser(prog="python -m refuel_ampc_node.evaluate_docking",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=50, help="number of seeds (0..N-1)")
@@ -352,19 +368,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("-s", "--scenario-param", action="append", default=[],
                     metavar="NAME:=VALUE", help="scenario override, e.g. "
                     "wind.turbulence.preset:=light (repeatable)")
+    ap.add_argument("-r", "--receiver-param", action="append", default=[],
+                    metavar="NAME:=VALUE", help="receiver variation for a sensitivity study, "
+                    "flown by the plant and known to the AMPC's model, e.g. "
+                    "propulsion.time_constant_s:=0.3 (repeatable; refuel_sim_node."
+                    "aircraft_params.ReceiverParams)")
     args = ap.parse_args(argv)
     from refuel_bringup.scenarios import load_scenario
 
     name = resolve_scenario_name(args.scenario)
-    scenario = load_scenario(name, tuple(args.scenario_param))
-    params = build_params(args.params_file, args.param, scenario)
+    try:
+        scenario = load_scenario(name, tuple(args.scenario_param))
+        params = build_params(args.params_file, args.param, scenario)
+        aircraft = build_receiver(args.receiver_param)
+    except ParameterError as exc:
+        # Configuration is checked before any run starts; the message names the field.
+        print(f"{ap.prog}: error: {exc}", file=sys.stderr)
+        return 2
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     start = time.perf_counter()
-    records = run_campaign(scenario, params, seeds, workers=args.workers)
+    records = run_campaign(scenario, params, seeds, workers=args.workers, aircraft=aircraft)
     summary = summarise(records)
     label = args.scenario if name == args.scenario else f"{args.scenario} (= {name})"
-    if args.scenario_param:
-        label += " with " + ", ".join(args.scenario_param)
+    if args.scenario_param or args.receiver_param:
+        label += " with " + ", ".join([*args.scenario_param, *args.receiver_param])
     from refuel_bringup.montecarlo import markdown_table
     from refuel_bringup.montecarlo import summarise as shared_summarise
 

@@ -28,6 +28,7 @@ from refuel_drogue_node.capture import CaptureEvent
 from refuel_drogue_node.drogue_sim import build_hose_drogue
 from refuel_drogue_node.hose_params import HoseDrogueParams
 from refuel_msgs_py import convert, from_time_msg, to_time_msg
+from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 from refuel_sim_node.receiver_sim import PlantFactory, ReceiverSimulation
 
 from refuel_bringup.evaluation import BREAKAWAY_SOURCE, RunTrace
@@ -71,10 +72,12 @@ def run_docking(
     hose_params: HoseDrogueParams | None = None,
     hose_scenario: ScenarioParams | None = None,
     receiver_plant: PlantFactory | None = None,
+    aircraft: ReceiverParams = RECEIVER,
 ) -> InProcessResult:
     """Fly one run of ``scenario`` with ``controller`` in the docking phase (``hose_scenario``,
-    ``receiver_plant``: see :func:`run_mission`)."""
-    return run_mission(scenario, controller, None, hose_params, hose_scenario, receiver_plant)
+    ``receiver_plant``, ``aircraft``: see :func:`run_mission`)."""
+    return run_mission(scenario, controller, None, hose_params, hose_scenario, receiver_plant,
+                       aircraft)
 
 
 def run_mission(
@@ -84,8 +87,13 @@ def run_mission(
     hose_params: HoseDrogueParams | None = None,
     hose_scenario: ScenarioParams | None = None,
     receiver_plant: PlantFactory | None = None,
+    aircraft: ReceiverParams = RECEIVER,
 ) -> InProcessResult:
     """Fly one run: the docking phase alone, or (phase FULL) rendezvous then docking.
+
+    ``aircraft`` (diagnostics) is the receiver the plant flies, another than the shipped one for
+    a sensitivity study (for example a faster engine); the controllers are built by the caller,
+    so the caller decides whether their models know it.
 
     ``receiver_plant`` (diagnostics only) builds another receiver plant than JSBSim
     (:class:`~refuel_sim_node.receiver_sim.ReceiverSimulation`).
@@ -107,7 +115,7 @@ def run_mission(
     guards = {docking.name: ControllerGuard(docking, NEUTRAL_COMMAND)}
     if full and rendezvous is not None:
         guards[rendezvous.name] = ControllerGuard(rendezvous, NEUTRAL_COMMAND)
-    with ReceiverSimulation(scenario, plant_factory=receiver_plant) as sim:
+    with ReceiverSimulation(scenario, aircraft=aircraft, plant_factory=receiver_plant) as sim:
         drogue0 = wire_drogue(hose.state(), 0)
         if drogue0 is None:
             raise RuntimeError("initial drogue state is not finite")

@@ -590,8 +590,8 @@ def train(config: TrainConfig) -> dict[str, Any]:
             # An upper bound on steps; the callback stops at the episode budget.
             budget = (config.episodes - state.episode + 1) * params.max_decisions
             # SB3's own training log (losses, entropy coefficient) as CSV in the run folder, one
-            # file per (re)start so that a resume does not overwrite the first part; without a logger
-            # of our own, learn() would make an empty SB3-<date> folder in the system's temp dir.
+            # file per (re)start so that a resume does not overwrite the first part; without a
+            # logger of our own, learn() makes an empty SB3-<date> folder in the temp dir.
             log_dir = out / ("sb3_log" if start_episode == 0
                              else f"sb3_log_from_episode_{start_episode}")
             model.set_logger(configure(str(log_dir), ["csv"]))
