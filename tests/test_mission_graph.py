@@ -111,3 +111,54 @@ def test_evaluate_command_replays_the_bag(mission_bag: Path, tmp_path: Path) -> 
     assert proc.returncode == 1
     assert "Traceback" not in proc.stdout + proc.stderr
     assert "truncated" in proc.stdout + proc.stderr
+
+
+@pytest.fixture(scope="module")
+def sensed_mission_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The same mission with the controllers seeing the drogue through the modest sensing."""
+    workdir = tmp_path_factory.mktemp("sensed_mission")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(pick_domain_id()))
+    cmd = [sys.executable, "-m", "refuel_bringup.cli", "mission", "default", "--seed", "3",
+           "--controller", "pid", "-p", f"time_limit_s:={TIME_LIMIT_S}",
+           "-p", "sensing.preset:=modest"]
+    proc = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    bags = sorted((workdir / "bags").glob("default_seed3_*"))
+    assert len(bags) == 1
+    return bags[0]
+
+
+def test_the_controllers_fly_the_measured_drogue_in_graph_and_in_process(
+    sensed_mission_bag: Path, mission_bag: Path,
+) -> None:
+    """With sensing on, drogue_node publishes /drogue/measured (the truth of one period ago plus
+    2 cm of noise), the controller flies it (its commands differ from the truth run's), and the
+    in-process runner, measuring with the same seed, flies the same trajectory."""
+    from refuel_bringup.recording.bag_reader import open_bag
+    from refuel_core.frames import enu_to_ned
+    from refuel_core.sensing import PRESET_VALUES, SensingPreset
+
+    truth: dict[int, np.ndarray] = {}
+    measured: dict[int, np.ndarray] = {}
+    with open_bag(sensed_mission_bag) as bag:
+        assert "/drogue/measured" in bag.topics
+        for m in bag.messages(topics=["/drogue/state", "/drogue/measured"]):
+            p = m.message.position_map_m
+            (truth if m.topic == "/drogue/state" else measured)[int(m.message.step)] = (
+                enu_to_ned([p.x, p.y, p.z]))
+    steps = [k for k in sorted(measured) if k >= 1 and k - 1 in truth]
+    assert len(steps) >= round(TIME_LIMIT_S / CONTROL_PERIOD_S) - 1
+    noise = np.array([measured[k] - truth[k - 1] for k in steps])
+    sigma = PRESET_VALUES[SensingPreset.MODEST][0]
+    # About 450 samples: the sample sigma is within 20 % of the preset's.
+    assert np.allclose(noise.std(axis=0), sigma, rtol=0.2)
+    scenario = load_scenario("default", ("seed:=3", "docking_controller:=pid",
+                                         f"time_limit_s:={TIME_LIMIT_S}",
+                                         "sensing.preset:=modest"))
+    local = run_docking(scenario, make_controller("pid", scenario))
+    graph = trace_from_bag(sensed_mission_bag)
+    assert np.max(np.abs(local.trace.rel_tanker_m - graph.rel_tanker_m)) < SAME_TRAJECTORY_TOL_M
+    flown = len(local.trace.surfaces_cmd_rad)
+    assert np.max(np.abs(local.trace.surfaces_cmd_rad - graph.surfaces_cmd_rad[:flown])) < 1e-12
+    unsensed = trace_from_bag(mission_bag)
+    assert np.max(np.abs(graph.surfaces_cmd_rad[:flown] - unsensed.surfaces_cmd_rad[:flown])) > 1e-4

@@ -24,6 +24,7 @@ from refuel_core.records import (
     Mode,
 )
 from refuel_core.scenario import MissionPhase, ScenarioParams
+from refuel_core.sensing import RelativeNavigation
 from refuel_drogue_node.capture import CaptureEvent
 from refuel_drogue_node.drogue_sim import build_hose_drogue
 from refuel_drogue_node.hose_params import HoseDrogueParams
@@ -51,6 +52,12 @@ def wire_aircraft(state: AircraftState, step: int) -> AircraftState | None:
 def wire_drogue(state: DrogueState, step: int) -> DrogueState | None:
     """The drogue state as a node sees it after publication."""
     return convert.drogue_state_from_msg(convert.drogue_state_to_msg(state, step, False))
+
+
+def wire_drogue_or_none(state: DrogueState | None, step: int) -> DrogueState | None:
+    """:func:`wire_drogue` of a state that may be missing (a measurement with nothing to rest
+    on yet)."""
+    return None if state is None else wire_drogue(state, step)
 
 
 @dataclass(frozen=True)
@@ -115,6 +122,9 @@ def run_mission(
     guards = {docking.name: ControllerGuard(docking, NEUTRAL_COMMAND)}
     if full and rendezvous is not None:
         guards[rendezvous.name] = ControllerGuard(rendezvous, NEUTRAL_COMMAND)
+    # What the controllers see of the drogue (the graph's /drogue/measured); the mode switch,
+    # the capture and the metrics keep the truth.
+    navigation = RelativeNavigation(scenario.sensing, scenario.control_period_s, scenario.seed)
     with ReceiverSimulation(scenario, aircraft=aircraft, plant_factory=receiver_plant) as sim:
         drogue0 = wire_drogue(hose.state(), 0)
         if drogue0 is None:
@@ -156,8 +166,10 @@ def run_mission(
             if state.t_s >= end_s:
                 break
             commands = {}
+            seen = (drogue if navigation.is_truth
+                    else wire_drogue_or_none(navigation.measure(tick.state, k), k))
             for name, guard in guards.items():
-                out = guard.step(receiver, drogue)
+                out = guard.step(receiver, seen)
                 commands[name] = StampedCommand(t_wire, out.command, out.status)
             decision = switch.update(
                 t_wire,

@@ -16,6 +16,7 @@ from typing import Any
 from refuel_core.params import ParameterError
 from refuel_core.records import Mode
 from refuel_core.scenario import SCENARIO_SECTION, MissionPhase, ScenarioParams, load_scenario_file
+from refuel_drogue_node.node import MEASURED_TOPIC
 
 from refuel_bringup.orchestration.launch_file import LaunchDescription, LaunchError, NodeSpec
 
@@ -23,11 +24,21 @@ from refuel_bringup.orchestration.launch_file import LaunchDescription, LaunchEr
 BASELINES = ("pid", "fuzzy_pid", "ndi")
 #: Range hysteresis that keeps a docking-phase run in DOCKING (no rendezvous controller runs) [m].
 DOCKING_ONLY_HYSTERESIS_M = 1000.0
+#: The truth the controllers subscribe to (remapped onto drogue_node's MEASURED_TOPIC).
+DROGUE_STATE_TOPIC = "/drogue/state"
 _SRC = Path(__file__).resolve().parents[2]
 
 
 def _config(package: str, name: str) -> Path:
     return _SRC / package / "config" / name
+
+
+def drogue_remaps(scenario: ScenarioParams) -> tuple[tuple[str, str], ...]:
+    """A controller node's remapping: its ``/drogue/state`` is the measured drogue when the
+    scenario's sensing is not the truth (drogue_node publishes it; refuel_core.sensing)."""
+    if scenario.sensing.is_truth:
+        return ()
+    return ((DROGUE_STATE_TOPIC, MEASURED_TOPIC),)
 
 
 def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
@@ -39,6 +50,7 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
             module="refuel_baseline_node.node",
             params_file=_config("refuel_baseline_node", "baseline_node.yaml"),
             parameters=(("controller", name),),
+            remaps=drogue_remaps(scenario),
             required=True,
         )
     if name == "ampc":
@@ -47,6 +59,7 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
             module="refuel_ampc_node.node",
             params_file=_config("refuel_ampc_node", "ampc_node.yaml"),
             parameters=(("tanker_track_rad", scenario.tanker_track_rad),),
+            remaps=drogue_remaps(scenario),
             required=True,
         )
     raise LaunchError(f"scenario {scenario_file}: unknown docking_controller {name!r}")
@@ -62,6 +75,7 @@ def rendezvous_nodes(scenario: ScenarioParams) -> tuple[NodeSpec, ...]:
             module="refuel_sac_node.node",
             params_file=_config("refuel_sac_node", "sac_node.yaml"),
             parameters=(("tanker_track_rad", scenario.tanker_track_rad),),
+            remaps=drogue_remaps(scenario),
             required=True,
         ),
     )

@@ -9,7 +9,8 @@ run and which controllers fly. The embedded scenarios live in ``refuel_bringup/s
 * ``paper`` - the same, named after the paper;
 * ``paper_crosswind`` - the paper's scenario plus the transient crosswind of paper §5.3.2 (group
   ``wind.crosswind``, :mod:`refuel_core.wind.crosswind`), started 16 m behind the drogue;
-* ``realistic`` - with the receiver's bow wave and sensor noise;
+* ``realistic`` - with the receiver's bow wave and the ``modest`` relative navigation
+  (group ``sensing``, :mod:`refuel_core.sensing`): noise and one period of latency;
 * ``calm`` - no wake, no turbulence (debugging).
 
 The run's random draws (start offsets, turbulence seed) come from one ``seed``: the same seed
@@ -27,6 +28,7 @@ import numpy.typing as npt
 
 from refuel_core.constants import FLIGHT_AIRSPEED_MPS, FLIGHT_ALTITUDE_M, HANDOVER_RANGE_M
 from refuel_core.params import load_params, param
+from refuel_core.sensing import SensingParams
 from refuel_core.tanker import TankerTrack
 from refuel_core.wind.field import WindFieldParams
 
@@ -67,6 +69,9 @@ class ScenarioParams:
     wind: WindFieldParams = param(WindFieldParams(), "shared wind field")
     bow_wave_enabled: bool = param(
         False, "receiver bow wave on the drogue (off reproduces the paper)"
+    )
+    sensing: SensingParams = param(
+        SensingParams(), "the drogue as the controllers see it (refuel_core.sensing)"
     )
     rendezvous_start_tanker_m: tuple[float, ...] = param(
         [-50.0, 0.0, -10.0],

@@ -4,7 +4,9 @@ Until the first receiver state arrives it announces its initial (equilibrium) st
 on a wall-clock timer, which places the receiver (see sim_node). Then, for every
 ``/receiver/state`` of step k, it advances the hose to that state's time, applies the bow wave
 and contact, and publishes ``/drogue_pose``, ``/drogue/state`` and ``/tf`` for step k, plus a
-``/refuel/event`` DockingEvent when the probe crosses the capture plane.
+``/refuel/event`` DockingEvent when the probe crosses the capture plane. When the scenario's
+``sensing`` is not the truth it also publishes ``/drogue/measured`` (the drogue the controllers
+see, :mod:`refuel_core.sensing`); the launch remaps the controllers' ``/drogue/state`` onto it.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import Any
 from refuel_core.frames import ned_to_enu, quat_from_dcm, rotation_from_forward
 from refuel_core.params import param
 from refuel_core.scenario import load_scenario_file
+from refuel_core.sensing import RelativeNavigation
 from refuel_graph.executor import run
 from refuel_graph.lockstep import StepOutputs
 from refuel_graph.runtime import Node, Publisher
@@ -31,6 +34,8 @@ from refuel_drogue_node.hose_params import HoseDrogueParams
 from refuel_graph import qos
 
 NODE_NAME = "drogue_node"
+#: The measured drogue's topic (published when the scenario's sensing is not the truth).
+MEASURED_TOPIC = "/drogue/measured"
 
 
 @dataclass(frozen=True)
@@ -54,8 +59,10 @@ class DrogueNode:
     def __init__(self, argv: Sequence[str]) -> None:
         self.node = Node(NODE_NAME, argv)
         self.params = self.node.declare_parameters(DrogueNodeParams)
-        self.hose = build_hose_drogue(
-            load_scenario_file(self.params.scenario_file), self.params.hose
+        scenario = load_scenario_file(self.params.scenario_file)
+        self.hose = build_hose_drogue(scenario, self.params.hose)
+        self.navigation = RelativeNavigation(
+            scenario.sensing, scenario.control_period_s, scenario.seed
         )
         n = self.node
         self.pub_pose = n.create_publisher(
@@ -63,6 +70,13 @@ class DrogueNode:
         )
         self.pub_state = n.create_publisher(
             "refuel_msgs/msg/DrogueState", "/drogue/state", qos.DEFAULT
+        )
+        # The drogue as the controllers see it, only when it differs from the truth (the
+        # launch remaps the controllers' /drogue/state onto it).
+        self.pub_measured = (
+            None
+            if self.navigation.is_truth
+            else n.create_publisher("refuel_msgs/msg/DrogueState", MEASURED_TOPIC, qos.DEFAULT)
         )
         self.pub_event = n.create_publisher(
             "refuel_msgs/msg/DockingEvent", "/refuel/event", qos.DEFAULT
@@ -110,6 +124,11 @@ class DrogueNode:
                 ),
             ),
         ]
+        if self.pub_measured is not None:
+            measured = self.navigation.measure(state, step)
+            if measured is not None:
+                msg = convert.drogue_state_to_msg(measured, step, self.hose.engaged)
+                out.append((self.pub_measured, msg))
         if capture is not None:
             out.append((self.pub_event, docking_event_msg(capture, step)))
         return out
