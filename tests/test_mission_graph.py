@@ -131,24 +131,30 @@ def sensed_mission_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_the_controllers_fly_the_measured_drogue_in_graph_and_in_process(
     sensed_mission_bag: Path, mission_bag: Path,
 ) -> None:
-    """With sensing on, drogue_node publishes /drogue/measured (the truth of one period ago plus
-    2 cm of noise), the controller flies it (its commands differ from the truth run's), and the
-    in-process runner, measuring with the same seed, flies the same trajectory."""
+    """With sensing on, drogue_node publishes /drogue/measured (the probe tip now plus the
+    drogue's offset from it one period ago, plus 2 cm of noise), the controller flies it (its
+    commands differ from the truth run's), and the in-process runner, measuring with the same
+    seed, flies the same trajectory."""
     from refuel_bringup.recording.bag_reader import open_bag
     from refuel_core.frames import enu_to_ned
     from refuel_core.sensing import PRESET_VALUES, SensingPreset
 
     truth: dict[int, np.ndarray] = {}
     measured: dict[int, np.ndarray] = {}
+    tip: dict[int, np.ndarray] = {}
     with open_bag(sensed_mission_bag) as bag:
         assert "/drogue/measured" in bag.topics
-        for m in bag.messages(topics=["/drogue/state", "/drogue/measured"]):
+        for m in bag.messages(topics=["/drogue/state", "/drogue/measured", "/receiver/state"]):
+            if m.topic == "/receiver/state":
+                p = m.message.probe_tip_map_m
+                tip[int(m.message.step)] = enu_to_ned([p.x, p.y, p.z])
+                continue
             p = m.message.position_map_m
             (truth if m.topic == "/drogue/state" else measured)[int(m.message.step)] = (
                 enu_to_ned([p.x, p.y, p.z]))
-    steps = [k for k in sorted(measured) if k >= 1 and k - 1 in truth]
+    steps = [k for k in sorted(measured) if k >= 1 and {k - 1, k} <= set(truth) & set(tip)]
     assert len(steps) >= round(TIME_LIMIT_S / CONTROL_PERIOD_S) - 1
-    noise = np.array([measured[k] - truth[k - 1] for k in steps])
+    noise = np.array([measured[k] - (tip[k] + truth[k - 1] - tip[k - 1]) for k in steps])
     sigma = PRESET_VALUES[SensingPreset.MODEST][0]
     # About 450 samples: the sample sigma is within 20 % of the preset's.
     assert np.allclose(noise.std(axis=0), sigma, rtol=0.2)

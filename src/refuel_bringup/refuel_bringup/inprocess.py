@@ -167,7 +167,7 @@ def run_mission(
                 break
             commands = {}
             seen = (drogue if navigation.is_truth
-                    else wire_drogue_or_none(navigation.measure(tick.state, k), k))
+                    else wire_drogue_or_none(navigation.measure(tick.state, k, receiver), k))
             for name, guard in guards.items():
                 out = guard.step(receiver, seen)
                 commands[name] = StampedCommand(t_wire, out.command, out.status)

@@ -1,10 +1,18 @@
 """Relative navigation: the drogue as the controllers see it (DESIGN §3 "Sensing").
 
 The simulation's drogue state is truth; the mode switch, the capture detector and every metric
-use it. The controllers may instead see a *measured* drogue: the truth of ``latency_s`` ago
-(whole control periods), with white Gaussian noise on its position and velocity. The position
-noise shifts the hose points with the drogue, so the drogue's axis (the last hose link) is seen
-undisturbed; the state keeps its time of validity, so a controller can see how old it is.
+use it. The controllers may instead see a *measured* drogue. A relative navigation measures the
+drogue against the receiver, so what is late is the drogue's position and velocity *relative to
+the receiver's probe tip* (both fly at 120 m/s: an absolute position one period late would be
+2.4 m behind): the measurement of step k is the receiver's own state of step k plus the relative
+state of ``latency_s`` ago (whole control periods),
+
+    p_meas(k) = p_tip(k) + (p_drogue - p_tip)(k - d) + n_p,
+    v_meas(k) = v_cg(k) + (v_drogue - v_cg)(k - d) + n_v,
+
+with white Gaussian noise n_p, n_v (the receiver's own navigation is taken as exact). The
+position error shifts the hose points with the drogue, so the drogue's axis (the last hose
+link) is seen undisturbed. The state carries step k's time.
 
 Presets (``SensingPreset``): ``truth`` (no sensor: every published figure of this project so
 far), ``modest`` and ``poor``. Their numbers are assumptions of this project, not taken from a
@@ -27,7 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from refuel_core.params import ParameterError, param
-from refuel_core.records import DrogueState
+from refuel_core.records import AircraftState, DrogueState
 
 #: Stream constant of the sensor's random draws (independent of the run's other draws).
 SENSING_STREAM = 52_511
@@ -88,8 +96,9 @@ class SensingParams:
 class RelativeNavigation:
     """The measured drogue of every lockstep step (see the module docstring).
 
-    ``RelativeNavigation(params, control_period_s, seed)``; :meth:`measure` takes the truth of
-    step k and returns the measurement of step k (None when the state it rests on is None).
+    ``RelativeNavigation(params, control_period_s, seed)``; :meth:`measure` takes the truth and
+    the receiver of step k and returns the measurement of step k, or None when it cannot be
+    formed (a missing drogue or receiver state where the relative state is needed).
     """
 
     def __init__(self, params: SensingParams, control_period_s: float, seed: int) -> None:
@@ -97,32 +106,43 @@ class RelativeNavigation:
             raise ValueError(f"control_period_s must be positive, got {control_period_s!r}")
         self.params = params
         self.position_noise_m, self.velocity_noise_mps, latency_s = params.resolved()
-        #: The measurement's age in whole control periods.
+        #: The relative state's age in whole control periods.
         self.delay_steps = int(round(latency_s / control_period_s))
         self.seed = int(seed)
-        self._history: dict[int, DrogueState | None] = {}
+        self._history: dict[int, tuple[DrogueState | None, AircraftState | None]] = {}
 
     @property
     def is_truth(self) -> bool:
         """True when :meth:`measure` returns its input unchanged."""
         return self.params.is_truth
 
-    def measure(self, truth: DrogueState | None, step: int) -> DrogueState | None:
-        """The measurement of ``step`` from the truth of that step (states of earlier steps
-        are kept for the latency; before there are enough, the oldest one seen stands in)."""
+    def measure(self, truth: DrogueState | None, step: int,
+                receiver: AircraftState | None) -> DrogueState | None:
+        """The measurement of ``step`` from that step's truth and receiver (``receiver`` may be
+        None when the relative state of this very step is used: no latency, or before there is
+        a history; states of earlier steps are kept for the latency, and before there are
+        enough, the oldest one seen stands in)."""
         if self.is_truth:
             return truth
-        self._history[step] = truth
+        self._history[step] = (truth, receiver)
         for old in [k for k in self._history if k < step - self.delay_steps]:
             del self._history[old]
-        source = self._history[min(k for k in self._history if k >= step - self.delay_steps)]
-        if source is None:
+        src_step = min(k for k in self._history if k >= step - self.delay_steps)
+        source, source_receiver = self._history[src_step]
+        if source is None or truth is None:
             return None
+        shift_pos, shift_vel = np.zeros(3), np.zeros(3)
+        if src_step != step:
+            if receiver is None or source_receiver is None:
+                return None
+            shift_pos = receiver.probe_tip_ned_m - source_receiver.probe_tip_ned_m
+            shift_vel = receiver.vel_ned_mps - source_receiver.vel_ned_mps
         rng = np.random.default_rng([self.seed, SENSING_STREAM, step])
-        d_pos = rng.normal(scale=self.position_noise_m, size=3)
-        d_vel = rng.normal(scale=self.velocity_noise_mps, size=3)
+        d_pos = shift_pos + rng.normal(scale=self.position_noise_m, size=3)
+        d_vel = shift_vel + rng.normal(scale=self.velocity_noise_mps, size=3)
         return replace(
             source,
+            t_s=truth.t_s,
             pos_ned_m=source.pos_ned_m + d_pos,
             vel_ned_mps=source.vel_ned_mps + d_vel,
             hose_points_ned_m=source.hose_points_ned_m + d_pos,

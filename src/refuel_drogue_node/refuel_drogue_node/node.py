@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
+import numpy as np
 from refuel_core.frames import ned_to_enu, quat_from_dcm, rotation_from_forward
 from refuel_core.params import param
+from refuel_core.records import AircraftState as AircraftRecord
 from refuel_core.scenario import load_scenario_file
 from refuel_core.sensing import RelativeNavigation
 from refuel_graph.executor import run
@@ -85,7 +87,7 @@ class DrogueNode:
         self.outputs = StepOutputs()
         n.create_subscription(AircraftState, "/receiver/state", self._on_receiver, qos.DEFAULT)
         self._announce = n.create_timer(self.params.announce_period_s, self._on_announce)
-        self._initial = self._messages(0, None)
+        self._initial = self._messages(0, None, None)
 
     def _on_announce(self) -> None:
         for publisher, msg in self._initial:
@@ -103,12 +105,14 @@ class DrogueNode:
             self.node.get_logger().warning("non-finite receiver state at step %d rejected", step)
         t_s = from_time_msg(msg.header.stamp)
         result = self.hose.tick(t_s, receiver)
-        messages = self._messages(step, result.capture)
+        messages = self._messages(step, result.capture, receiver)
         if result.release is not None:
             messages.append((self.pub_event, release_event_msg(result.release, step)))
         self.outputs.publish(step, messages)
 
-    def _messages(self, step: int, capture: CaptureEvent | None) -> list[tuple[Publisher, Any]]:
+    def _messages(
+        self, step: int, capture: CaptureEvent | None, receiver: AircraftRecord | None
+    ) -> list[tuple[Publisher, Any]]:
         state = self.hose.state()
         # The drogue faces forward, against its aft-pointing axis.
         orientation = quat_from_dcm(rotation_from_forward(-ned_to_enu(self.hose.drogue_axis_ned())))
@@ -125,10 +129,13 @@ class DrogueNode:
             ),
         ]
         if self.pub_measured is not None:
-            measured = self.navigation.measure(state, step)
-            if measured is not None:
-                msg = convert.drogue_state_to_msg(measured, step, self.hose.engaged)
-                out.append((self.pub_measured, msg))
+            measured = self.navigation.measure(state, step, receiver)
+            if measured is None:
+                # No measurement this step (its receiver state was rejected): a non-finite one
+                # keeps the lockstep going, and the controllers count it as a rejected input.
+                measured = replace(state, pos_ned_m=np.full(3, np.nan))
+            msg = convert.drogue_state_to_msg(measured, step, self.hose.engaged)
+            out.append((self.pub_measured, msg))
         if capture is not None:
             out.append((self.pub_event, docking_event_msg(capture, step)))
         return out
