@@ -142,3 +142,25 @@ def test_explicit_values_replace_the_preset_one_by_one() -> None:
     assert params.resolved() == (pos, vel, 0.0)
     with pytest.raises(ValueError, match="control_period_s"):
         RelativeNavigation(params, 0.0, seed=0)
+
+
+def test_the_launch_feeds_the_controllers_the_measured_drogue_only_when_sensed() -> None:
+    """The realistic scenario (modest sensing) remaps the docking controller's /drogue/state
+    onto drogue_node's /drogue/measured and tells the AMPC its drogue is measured; the default
+    scenario (the truth) does neither, so its graph is the one every figure was flown on."""
+    from pathlib import Path
+
+    from refuel_ampc_node.params import scenario_overrides
+    from refuel_bringup.scenario import mission_launch
+    from refuel_bringup.scenarios import load_scenario
+
+    for name, sensed in (("realistic", True), ("default", False)):
+        scenario = load_scenario(name, ())
+        launch = mission_launch(scenario, Path(f"{name}.yaml"))
+        ampc = next(n for n in launch.nodes if n.name == "ampc_node")
+        assert dict(ampc.parameters)["drogue_measured"] is sensed
+        assert (("/drogue/state", "/drogue/measured") in ampc.remaps) is sensed
+        assert f"drogue_measured:={str(sensed).lower()}" in scenario_overrides(scenario)
+        # The mode switch and the sim keep the truth.
+        for other in ("mode_switch_node", "sim_node"):
+            assert next(n for n in launch.nodes if n.name == other).remaps == ()

@@ -20,6 +20,8 @@ ampc_node:
     closure_gate_window_m: [6.0, 3.2]   # wait for alignment before the mode switch's 3 m guard range
     closure_gate_radius_m: 0.5
     reference_error_limit_m: [2.0, 2.0, 2.0]
+    drogue_measured: false             # set from the scenario's sensing by the launch and the runners
+    drogue_filter_gain: 0.02           # complementary filter of a measured drogue position (README "Sensing", tuning seeds)
     wave_off_range_m: 2.0              # go around when the probe is within 2 m and more than
     wave_off_radius_m: 0.4             # 0.4 m off the drogue's axis; back off to 3.2 m (README)
     wave_off_back_to_m: 3.2

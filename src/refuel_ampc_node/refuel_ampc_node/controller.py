@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +46,7 @@ from refuel_core.records import (
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 from refuel_sim_node.rigid_body_model import dcm_body_to_ned_of
 
+from refuel_ampc_node.drogue_filter import DrogueFilter
 from refuel_ampc_node.linear_model import DiscreteLinearModel, ModelStack
 from refuel_ampc_node.mpc import PlanSource, RollingOptimiser
 from refuel_ampc_node.observer import IncrementalDisturbanceObserver
@@ -244,6 +245,7 @@ class AmpcController:
                     if p.wave_off_range_m > 0.0 else None)
         self._profile = ClosurePlanner(p.closure_speed_mps, p.closure_accel_mps2, gate,
                                        p.closure_gate_radius_m, wave_off)
+        self._drogue_filter = DrogueFilter(p.drogue_filter_gain)
         self._reset_done = False
 
     def _output_column(self, state: int) -> int | None:
@@ -290,6 +292,7 @@ class AmpcController:
         self._profile.reset(t0, float(rel[0]), float(tip_vel[0] - d_vel[0]))
         self._reset_done = True
         self.predictor.reset(d_vel)
+        self._drogue_filter.reset()
         self.observer.reset()
         self.optimiser.reset()
         u0 = np.concatenate([receiver.surfaces_rad, [receiver.throttle]])
@@ -346,6 +349,7 @@ class AmpcController:
             self.rejected_inputs, self.deadline_misses = counts[0], counts[1]
             self.cycle_times_ms.extend(counts[2])
         t = float(receiver.t_s)
+        drogue = self._filtered(drogue)
         if self._t_last_tick_s is not None and t > self._t_last_tick_s:
             self._tick_dt_s = min(t - self._t_last_tick_s, self.params.dt_s)
         if t >= self._t_next_s - TIME_EPS_S:
@@ -353,6 +357,15 @@ class AmpcController:
         return self._emit(t)
 
     # --- internals --------------------------------------------------------------------------------
+    def _filtered(self, drogue: DrogueState) -> DrogueState:
+        """The (finite) drogue with a measured position through the complementary filter, the
+        hose points moved with it (the truth, or gain 1, passes as it is)."""
+        if not self.params.drogue_measured or self.params.drogue_filter_gain == 1.0:
+            return drogue
+        pos = self._drogue_filter.update(drogue.t_s, drogue.pos_ned_m, drogue.vel_ned_mps)
+        shift = pos - drogue.pos_ned_m
+        return replace(drogue, pos_ned_m=pos, hose_points_ned_m=drogue.hose_points_ned_m + shift)
+
     def _hold(self, status: ControllerStatus, detail: str) -> ControlOutput:
         return ControlOutput(ActuatorCommand.from_array(self._u_out), status, False, detail)
 

@@ -48,7 +48,12 @@ from refuel_core.params import ParameterError, load_params
 from refuel_core.scenario import ScenarioParams
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 
-from refuel_ampc_node.params import NODE_NAME, AmpcParams, default_params_file
+from refuel_ampc_node.params import (
+    NODE_NAME,
+    AmpcParams,
+    default_params_file,
+    scenario_overrides,
+)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -108,10 +113,11 @@ def resolve_scenario_name(name: str) -> str:
 
 def build_params(params_file: str | Path | None, overrides: Sequence[str],
                  scenario: ScenarioParams) -> AmpcParams:
-    """AmpcParams from the YAML and overrides, with the scenario's tanker track."""
+    """AmpcParams from the YAML and overrides, with what the scenario sets (its tanker track,
+    whether the drogue is measured: refuel_ampc_node.params.scenario_parameters)."""
     path = default_params_file() if params_file is None else Path(params_file)
     return load_params(AmpcParams, NODE_NAME, params_file=path,
-                       overrides=[f"tanker_track_rad:={scenario.tanker_track_rad}", *overrides])
+                       overrides=[*scenario_overrides(scenario), *overrides])
 
 
 def build_receiver(overrides: Sequence[str]) -> ReceiverParams:

@@ -23,7 +23,7 @@ from refuel_msgs_py import convert
 from refuel_msgs_py.gen.refuel_msgs import SolverStatus
 
 from refuel_ampc_node.controller import AmpcController, AmpcDiagnostics
-from refuel_ampc_node.params import AmpcParams
+from refuel_ampc_node.params import AmpcParams, scenario_overrides
 from refuel_graph import qos
 
 NODE_NAME = "ampc_node"
@@ -32,10 +32,7 @@ NODE_NAME = "ampc_node"
 def build_ampc_controller(params_file: Path, scenario: ScenarioParams) -> AmpcController:
     """The AMPC as ampc_node builds it from ``params_file`` for ``scenario``'s tanker track."""
     params = load_params(
-        AmpcParams,
-        NODE_NAME,
-        params_file=params_file,
-        overrides=[f"tanker_track_rad:={scenario.tanker_track_rad}"],
+        AmpcParams, NODE_NAME, params_file=params_file, overrides=scenario_overrides(scenario)
     )
     return AmpcController(params)
 

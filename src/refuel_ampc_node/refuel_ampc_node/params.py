@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from refuel_core.constants import (
@@ -22,6 +23,7 @@ from refuel_core.constants import (
     MPC_PREDICTION_HORIZON,
 )
 from refuel_core.params import ParameterError, load_params, param
+from refuel_core.scenario import ScenarioParams
 
 from refuel_ampc_node.linear_model import Discretisation
 
@@ -113,6 +115,13 @@ class AmpcParams:
     closure_gate_radius_m: float = param(
         0.5, "radial error above which the closure holds inside the gate window [m]",
         low=0.01, high=10.0)
+    drogue_measured: bool = param(
+        False, "the drogue input is a measurement (the scenario's sensing is not the truth): "
+        "its position goes through the complementary filter; set from the scenario by the "
+        "launch and the runners (scenario_parameters)")
+    drogue_filter_gain: float = param(
+        0.02, "complementary-filter gain alpha per tick on a measured drogue position "
+        "(refuel_ampc_node.drogue_filter; 1: the measurement as it comes)", low=1e-3, high=1.0)
     wave_off_range_m: float = param(
         0.0, "within this distance behind the drogue a radial error above wave_off_radius_m "
         "turns the closure plan back [m] (0: no wave-off)", low=0.0, high=10.0)
@@ -244,3 +253,16 @@ def load_ampc_params(
     """AmpcParams from the YAML (default: the package's) and ``name:=value`` overrides."""
     path = default_params_file() if params_file is None else Path(params_file)
     return load_params(AmpcParams, NODE_NAME, params_file=path, overrides=overrides)
+
+
+def scenario_parameters(scenario: ScenarioParams) -> tuple[tuple[str, Any], ...]:
+    """The parameters a scenario sets on the AMPC, as (name, value) pairs: the tanker's track
+    and whether the drogue it sees is a measurement (refuel_core.sensing)."""
+    return (("tanker_track_rad", scenario.tanker_track_rad),
+            ("drogue_measured", not scenario.sensing.is_truth))
+
+
+def scenario_overrides(scenario: ScenarioParams) -> list[str]:
+    """:func:`scenario_parameters` as ``name:=value`` overrides."""
+    return [f"{name}:={str(value).lower() if isinstance(value, bool) else value}"
+            for name, value in scenario_parameters(scenario)]

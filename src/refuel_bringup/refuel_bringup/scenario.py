@@ -13,6 +13,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from refuel_ampc_node.params import scenario_parameters as ampc_scenario_parameters
 from refuel_core.params import ParameterError
 from refuel_core.records import Mode
 from refuel_core.scenario import SCENARIO_SECTION, MissionPhase, ScenarioParams, load_scenario_file
@@ -58,7 +59,7 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
             name="ampc_node",
             module="refuel_ampc_node.node",
             params_file=_config("refuel_ampc_node", "ampc_node.yaml"),
-            parameters=(("tanker_track_rad", scenario.tanker_track_rad),),
+            parameters=ampc_scenario_parameters(scenario),
             remaps=drogue_remaps(scenario),
             required=True,
         )
