@@ -504,7 +504,12 @@ class AmpcController:
         # u(k-1) is the last command sent; the last period ramped from _u_from to it.
         u_prev_abs = self._u_out.copy()
         du_last = u_prev_abs - self._u_from
-        lin, horizon = self._linearise(x_plant, x_err, u_prev_abs, wind, t)
+        # Far from trim (this controller computes through the whole rendezvous, 200 m out when
+        # the rendezvous strays) the linearisations can overflow. A non-finite model is found
+        # and acted on as a value (no time-varying horizon; the QP build then fails into the
+        # fallbacks), so numpy's floating-point warnings would only be noise on the console.
+        with np.errstate(over="ignore", invalid="ignore"):
+            lin, horizon = self._linearise(x_plant, x_err, u_prev_abs, wind, t)
         lin_s = time.perf_counter() - start
         if self._x_prev is not None:
             # Paper §4.1 with A_k, B_k; the ramp term B_delta du(k-1) and any known w belong to
