@@ -164,3 +164,18 @@ def test_the_launch_feeds_the_controllers_the_measured_drogue_only_when_sensed()
         # The mode switch and the sim keep the truth.
         for other in ("mode_switch_node", "sim_node"):
             assert next(n for n in launch.nodes if n.name == other).remaps == ()
+
+
+def test_a_full_mission_remaps_the_rendezvous_controller_too() -> None:
+    """In a full mission with sensing, the SAC node sees the measured drogue as well."""
+    from pathlib import Path
+
+    from refuel_bringup.scenario import mission_launch
+    from refuel_bringup.scenarios import load_scenario
+
+    sensed = load_scenario("full", ("sensing.preset:=modest",))
+    launch = mission_launch(sensed, Path("full.yaml"))
+    sac = next(n for n in launch.nodes if n.name == "sac_node")
+    assert ("/drogue/state", "/drogue/measured") in sac.remaps
+    truth = mission_launch(load_scenario("full", ()), Path("full.yaml"))
+    assert next(n for n in truth.nodes if n.name == "sac_node").remaps == ()
