@@ -359,8 +359,8 @@ class AmpcController:
     # --- internals --------------------------------------------------------------------------------
     def _filtered(self, drogue: DrogueState) -> DrogueState:
         """The (finite) drogue with a measured position through the complementary filter, the
-        hose points moved with it (the truth, or gain 1, passes as it is)."""
-        if not self.params.drogue_measured or self.params.drogue_filter_gain == 1.0:
+        hose points moved with it (the truth passes as it is; gain 1 keeps the measurement)."""
+        if not self.params.drogue_measured:
             return drogue
         pos = self._drogue_filter.update(drogue.t_s, drogue.pos_ned_m, drogue.vel_ned_mps)
         shift = pos - drogue.pos_ned_m

@@ -109,12 +109,10 @@ class RelativeNavigation:
         #: The relative state's age in whole control periods.
         self.delay_steps = int(round(latency_s / control_period_s))
         self.seed = int(seed)
+        #: True when :meth:`measure` returns its input unchanged (the parameters' verdict, the
+        #: one the launch remaps by, even for a latency that rounds to no period).
+        self.is_truth = params.is_truth
         self._history: dict[int, tuple[DrogueState | None, AircraftState | None]] = {}
-
-    @property
-    def is_truth(self) -> bool:
-        """True when :meth:`measure` returns its input unchanged."""
-        return self.params.is_truth
 
     def measure(self, truth: DrogueState | None, step: int,
                 receiver: AircraftState | None) -> DrogueState | None:
