@@ -23,7 +23,7 @@ setup(
     include_package_data=True,
     install_requires=["setuptools"],
     zip_safe=False,
-    description="Mode switch, MCAP recorder, orchestration (refuel CLI), scenarios, Monte Carlo and evaluation",
+    description="The refuel CLI, the process manager, launch files and mission launch descriptions",
     license="Apache-2.0",
-    entry_points={"console_scripts": ['mode_switch_node = refuel_bringup.mode_switch_node:main', 'recorder_node = refuel_bringup.recorder_node:main', 'refuel = refuel_bringup.cli:main']},
+    entry_points={"console_scripts": ['refuel = refuel_bringup.cli:main']},
 )

@@ -164,8 +164,8 @@ def diagnose_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
     """One run; metrics, terminal tracking RMS and (shipped predictor) 1 s prediction RMS.
     ``steady_drogue``: the hose flies without turbulence (see the module docstring);
     ``receiver``: one of :data:`RECEIVERS`."""
-    from refuel_bringup.evaluation import compute_metrics
-    from refuel_bringup.inprocess import run_docking
+    from refuel_evaluation.metrics import compute_metrics
+    from refuel_mission.inprocess import run_docking
 
     seeded = scenario.with_seed(seed)
     hose_world = steady_drogue_scenario(seeded) if steady_drogue else None
@@ -215,7 +215,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     metavar="NAME:=VALUE", help="scenario override, e.g. "
                     "wind.turbulence.preset:=light (repeatable)")
     args = ap.parse_args(argv)
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     from refuel_ampc_node.evaluate_docking import build_params, resolve_scenario_name
 

@@ -1,11 +1,11 @@
 """Docking-phase evaluation of the AMPC: ``python -m refuel_ampc_node.evaluate_docking``.
 
 A thin wrapper on the shared campaign runner (``refuel montecarlo default --controllers ampc``):
-each run is :func:`refuel_bringup.inprocess.run_docking` (JSBSim plant, hose-drogue, mode switch
+each run is :func:`refuel_mission.inprocess.run_docking` (JSBSim plant, hose-drogue, mode switch
 with its breakaway limits, the nodes' message conversion) from the 10 m handover point of
-``scenario.with_seed(seed)``; metrics are :func:`refuel_bringup.evaluation.compute_metrics`
+``scenario.with_seed(seed)``; metrics are :func:`refuel_evaluation.metrics.compute_metrics`
 (DESIGN §5); the campaign summary, the Wilson interval, the CSV and the miss/closure plot are
-:mod:`refuel_bringup.montecarlo`'s. What this module adds: an :class:`AmpcController` built from
+:mod:`refuel_evaluation.campaign`'s. What this module adds: an :class:`AmpcController` built from
 this package's YAML plus ``-p name:=value`` overrides (the shared runner builds controllers by
 name from the shipped YAML only), and the controller's own figures (X RMSE against its gated
 plan, fallback cycles, cycle-time p99, deadline misses, median/p95 miss, breakaway reasons).
@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
-from refuel_bringup.montecarlo import RunResult, map_with_progress
+from refuel_evaluation.campaign import RunResult, map_with_progress
 from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
 from refuel_core.frames import ned_to_tanker
 from refuel_core.params import ParameterError, load_params
@@ -104,7 +104,7 @@ class RunRecord:
 
 def resolve_scenario_name(name: str) -> str:
     """The scenario to load for ``name`` (``paper`` maps to ``default`` if not shipped)."""
-    from refuel_bringup.scenarios import embedded_scenarios
+    from refuel_core.scenarios import embedded_scenarios
 
     if name == PAPER_SCENARIO and PAPER_SCENARIO not in embedded_scenarios():
         return PAPER_SCENARIO_FALLBACK
@@ -133,8 +133,8 @@ def run_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
              aircraft: ReceiverParams = RECEIVER) -> RunRecord:
     """Fly one seeded docking run in this process (the shared in-process runner); ``aircraft``
     is the receiver both the plant and the AMPC's prediction model are built from."""
-    from refuel_bringup.evaluation import compute_metrics
-    from refuel_bringup.inprocess import run_docking
+    from refuel_evaluation.metrics import compute_metrics
+    from refuel_mission.inprocess import run_docking
 
     from refuel_ampc_node.controller import AmpcController
 
@@ -163,7 +163,7 @@ def run_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
 def _rmse_x_against_plan(controller: object, t_s: FloatArray, rel: FloatArray,
                          crossing_t_s: float) -> float:
     """X RMSE [m] against the controller's own (gated) closure plan over the mission's window."""
-    from refuel_bringup.evaluation import DEFAULT_WINDOW_START_S
+    from refuel_evaluation.metrics import DEFAULT_WINDOW_START_S
 
     profile = getattr(controller, "closure_profile", None)
     if profile is None or len(t_s) == 0:
@@ -190,7 +190,7 @@ def run_campaign(scenario: ScenarioParams, params: AmpcParams, seeds: Sequence[i
 
 def summarise(records: Sequence[RunRecord]) -> dict[str, float]:
     """Campaign figures: the shared summary (success, Wilson interval, means) plus the AMPC's."""
-    from refuel_bringup.montecarlo import summarise as shared_summarise
+    from refuel_evaluation.campaign import summarise as shared_summarise
 
     shared = shared_summarise([r.result for r in records])
     ms = [r.result.metrics for r in records]
@@ -281,7 +281,7 @@ def write_outputs(records: Sequence[RunRecord], summary: dict[str, float], out: 
     """``runs.csv`` (shared columns plus the AMPC's), ``campaign.png`` (the shared miss/closure
     plot), ``docking.png`` (Y/Z error traces to the first crossing) and ``closure.png``
     (:func:`plot_closures`); returns the CSV's and docking.png's paths."""
-    from refuel_bringup.montecarlo import plot_campaign
+    from refuel_evaluation.campaign import plot_campaign
 
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "runs.csv"
@@ -380,7 +380,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     "propulsion.time_constant_s:=0.3 (repeatable; refuel_sim_node."
                     "aircraft_params.ReceiverParams)")
     args = ap.parse_args(argv)
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     name = resolve_scenario_name(args.scenario)
     try:
@@ -398,8 +398,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     label = args.scenario if name == args.scenario else f"{args.scenario} (= {name})"
     if args.scenario_param or args.receiver_param:
         label += " with " + ", ".join([*args.scenario_param, *args.receiver_param])
-    from refuel_bringup.montecarlo import markdown_table
-    from refuel_bringup.montecarlo import summarise as shared_summarise
+    from refuel_evaluation.campaign import markdown_table
+    from refuel_evaluation.campaign import summarise as shared_summarise
 
     print(markdown_table([shared_summarise([r.result for r in records])]))
     print(format_summary(summary, label, breakaway_reasons(records)))

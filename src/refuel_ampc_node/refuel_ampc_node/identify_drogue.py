@@ -103,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if refuses_evaluation_seeds(args.first_seed):
         return 2
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario)
     p = AmpcParams()

@@ -131,7 +131,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
                     help="AMPC parameter override (repeatable)")
     args = ap.parse_args(argv)
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     try:
         values = parse_values(args.values)

@@ -116,7 +116,7 @@ def score(successes: int, breakaways: int) -> float:
 
 def _fly(args: tuple[str, list[str], int]) -> tuple[bool, bool, float]:
     """(success, breakaway, miss [m]) of one seed with the given overrides."""
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     from refuel_ampc_node.evaluate_docking import build_params, resolve_scenario_name, run_seed
 
@@ -130,7 +130,7 @@ def _fly(args: tuple[str, list[str], int]) -> tuple[bool, bool, float]:
 def evaluate(scenario: str, overrides: list[str], seeds: Sequence[int],
              workers: int) -> tuple[int, int, float]:
     """(successes, breakaways, median miss [m]) over ``seeds``."""
-    from refuel_bringup.montecarlo import map_with_progress
+    from refuel_evaluation.campaign import map_with_progress
 
     jobs = [(scenario, overrides, int(s)) for s in seeds]
     rows = map_with_progress(_fly, jobs, workers, "tune", False)

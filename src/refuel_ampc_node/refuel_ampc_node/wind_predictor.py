@@ -270,7 +270,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     if refuses_evaluation_seeds(args.first_seed):
         return 2
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     from refuel_ampc_node.params import AmpcParams
 

@@ -11,11 +11,11 @@ Controllers (each a :class:`refuel_core.records.Controller`: ``name``, ``reset``
 
 Tools: :mod:`~refuel_baseline_node.config` (node parameters, ``build_controller``),
 :mod:`~refuel_baseline_node.campaign` (controllers from parameter sets, flown in parallel
-through the shared mission runner :func:`refuel_bringup.inprocess.run_docking`),
+through the shared mission runner :func:`refuel_mission.inprocess.run_docking`),
 :mod:`~refuel_baseline_node.tuning` (``python -m refuel_baseline_node.tuning``),
 :mod:`~refuel_baseline_node.compare` (``python -m refuel_baseline_node.compare``),
 :mod:`~refuel_baseline_node.crosswind` (``python -m refuel_baseline_node.crosswind``, scenario
 ``paper_crosswind``).
-Runs and metrics are the mission's own (:mod:`refuel_bringup.inprocess`,
-:mod:`refuel_bringup.evaluation`); the crosswind is a scenario option of the shared wind field.
+Runs and metrics are the mission's own (:mod:`refuel_mission.inprocess`,
+:mod:`refuel_evaluation.metrics`); the crosswind is a scenario option of the shared wind field.
 """

@@ -1,13 +1,13 @@
 """Controllers built from parameter dataclasses, flown through the shared mission runner.
 
-A thin adapter over :mod:`refuel_bringup.montecarlo`: that module flies controllers *by name*
+A thin adapter over :mod:`refuel_evaluation.campaign`: that module flies controllers *by name*
 with the parameters of their package YAML; tuning must fly candidate gain sets that are in no
 YAML, so here a :class:`ControllerSpec` names a controller (``pid``, ``fuzzy_pid``, ``ndi`` or
 ``ampc``) and carries its frozen parameters (it pickles across processes; every run builds a
-fresh controller from it). Each run is :func:`refuel_bringup.inprocess.run_docking` (mode
+fresh controller from it). Each run is :func:`refuel_mission.inprocess.run_docking` (mode
 switch, message conversion: the node graph's code path) for ``scenario.with_seed(seed)`` with
-:func:`refuel_bringup.evaluation.compute_metrics`, returned as the shared
-:class:`refuel_bringup.montecarlo.RunResult`, so the figures are those of every other campaign
+:func:`refuel_evaluation.metrics.compute_metrics`, returned as the shared
+:class:`refuel_evaluation.campaign.RunResult`, so the figures are those of every other campaign
 (the AMPC's evaluation included). The wind, crosswind included, comes from the scenario alone.
 
 :func:`run_campaign` flies one run per seed in a ``multiprocessing`` pool and returns the results
@@ -21,8 +21,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from refuel_bringup.evaluation import compute_metrics
-from refuel_bringup.montecarlo import RunResult
+from refuel_evaluation.metrics import compute_metrics
+from refuel_evaluation.campaign import RunResult
 from refuel_core.records import Controller
 from refuel_core.scenario import ScenarioParams
 from tqdm import tqdm
@@ -89,7 +89,7 @@ def run_one(job: tuple[ControllerSpec, ScenarioParams]) -> RunResult:
     """Fly one docking run of an already seeded scenario (the pool's work function)."""
     # Imported here: the runner converts every record through the message layer, which the
     # ROS-free core modules must not pull in at import time (tests/test_core_purity.py).
-    from refuel_bringup.inprocess import run_docking
+    from refuel_mission.inprocess import run_docking
 
     spec, scenario = job
     result = run_docking(scenario, make_controller(spec))

@@ -5,12 +5,12 @@
 Every controller (PID, fuzzy PID, NDI and, when its package is installed, the AMPC) flies the
 docking phase of the same scenario on the same seeds 0..N-1 (the evaluation seeds; tuning uses
 1000+) through the shared mission runner and metrics (:mod:`refuel_baseline_node.campaign` over
-:func:`refuel_bringup.inprocess.run_docking`; definitions in :mod:`refuel_bringup.evaluation`),
+:func:`refuel_mission.inprocess.run_docking`; definitions in :mod:`refuel_evaluation.metrics`),
 two worker processes by default. Gains come from the package YAML (``config/baseline_node.yaml``,
 where the tuned values live) overlaid by any ``--params-file``; the AMPC's from its own package
 YAML or ``--ampc-params-file``.
 
-The table is :func:`refuel_bringup.montecarlo.markdown_table` (one row per controller): success
+The table is :func:`refuel_evaluation.campaign.markdown_table` (one row per controller): success
 rate with its 95 % Wilson score interval, mean terminal miss and closure speed over the runs
 that crossed the capture plane, mean windowed RMSE X/Y/Z, mean transient overshoot Y/Z, pitch
 standard deviation, control energy J_u [rad^2 s], saturation rate and time to dock. Written as
@@ -27,14 +27,14 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from refuel_bringup.montecarlo import (
+from refuel_evaluation.campaign import (
     CampaignSummary,
     RunResult,
     markdown_table,
     summarise,
     write_runs_csv,
 )
-from refuel_bringup.scenarios import load_scenario
+from refuel_core.scenarios import load_scenario
 from refuel_core.params import load_params
 
 from refuel_baseline_node.campaign import (
@@ -130,7 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         summaries.append(summarise(results))
         per_run.extend(results)
     table = (f"Docking phase, scenario `{scenario.name}`, seeds 0..{args.seeds - 1}, shared "
-             "mission runner and metrics (refuel_bringup.evaluation).\n\n"
+             "mission runner and metrics (refuel_evaluation.metrics).\n\n"
              + markdown_table(summaries) + "\n")
     if skipped:
         table += "\nNot run: " + "; ".join(skipped) + "\n"

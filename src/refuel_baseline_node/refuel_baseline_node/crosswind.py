@@ -8,7 +8,7 @@ the embedded scenario ``paper_crosswind`` is the paper's scenario with the trans
 superimposed at t = 12 s and the docking start 16 m behind the drogue, so the gust arrives in
 mid-approach. It lives in the one shared wind field, so the receiver and the hose-drogue both fly
 in it. Every controller flies the same seeded run through the shared mission runner
-(:func:`refuel_bringup.inprocess.run_docking`, metrics by :mod:`refuel_bringup.evaluation`);
+(:func:`refuel_mission.inprocess.run_docking`, metrics by :mod:`refuel_evaluation.metrics`);
 the plot shows each controller's *requested* aileron (before the actuator clips it) with the
 +-25 deg limit and the gust speed, plus the PID with its anti-windup off (the windup the paper
 describes). The time series go to ``crosswind_runs.csv`` beside the plot.
@@ -24,8 +24,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-from refuel_bringup.evaluation import DockingMetrics, RunTrace, compute_metrics
-from refuel_bringup.scenarios import load_scenario
+from refuel_core.trace import RunTrace
+from refuel_evaluation.metrics import DockingMetrics, compute_metrics
+from refuel_core.scenarios import load_scenario
 from refuel_core.constants import RAD_TO_DEG, SURFACE_LIMIT_RAD
 from refuel_core.records import Controller
 from refuel_core.scenario import ScenarioParams
@@ -61,7 +62,7 @@ class CrosswindRun:
 def fly_case(scenario: ScenarioParams, controllers: Sequence[Controller]) -> list[CrosswindRun]:
     """Fly the (seeded) scenario once per controller through the shared runner."""
     # Imported here: the runner's message layer stays out of the core's imports.
-    from refuel_bringup.inprocess import run_docking
+    from refuel_mission.inprocess import run_docking
 
     runs = []
     for controller in controllers:

@@ -4,14 +4,14 @@
 * :func:`light_scenario`: the tanker wake plus light Dryden turbulence (MIL-F-8785C probability
   of exceedance 1e-2, about 1.1 m/s at 6000 m), seeded start offsets as the paper's scenario;
 * :func:`station_keeping_error_m`: the tracking error of a station-keeping run of the shared
-  runner (:func:`refuel_bringup.inprocess.run_docking`).
+  runner (:func:`refuel_mission.inprocess.run_docking`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from refuel_bringup.evaluation import RunTrace
+from refuel_core.trace import RunTrace
 from refuel_core.scenario import ScenarioParams
 from refuel_core.wind.dryden import DrydenParams, TurbulencePreset
 from refuel_core.wind.field import WindFieldParams

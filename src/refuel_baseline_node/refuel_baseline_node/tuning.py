@@ -20,7 +20,7 @@ Procedure (the same for every controller; only the gain list differs)
   last term makes a run that never reaches the plane (typically a divergence the mode switch
   cut short, whose truncated RMSE would otherwise look small) cost more than any crossing. Flown
   by the mission's in-process runner and metrics (:mod:`refuel_baseline_node.campaign` over
-  :func:`refuel_bringup.inprocess.run_docking`, the loop the evaluation uses) in the chosen
+  :func:`refuel_mission.inprocess.run_docking`, the loop the evaluation uses) in the chosen
   scenario (default: the paper's).
 * **Seeds**: tuning seeds ``first_tuning_seed + i`` (default 1000, 1001, ...), disjoint from the
   evaluation seeds 0..49 of :mod:`refuel_baseline_node.compare`.
@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 import yaml
-from refuel_bringup.evaluation import DockingMetrics
+from refuel_evaluation.metrics import DockingMetrics
 from refuel_core.scenario import ScenarioParams
 
 from refuel_baseline_node.campaign import (
@@ -343,7 +343,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="YAML to write (default stdout)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     overrides = () if args.time_limit is None else (f"time_limit_s:={args.time_limit}",)
     scenario = load_scenario(args.scenario, overrides)

@@ -15,7 +15,7 @@ launch:
       module: refuel_graph.demo
       args: [listener]
     - name: recorder_node
-      module: refuel_bringup.recorder_node
+      module: refuel_recording.node
       params_file: recorder_node.yaml
       parameters:
         record_all: true

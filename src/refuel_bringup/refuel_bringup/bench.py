@@ -26,7 +26,7 @@ from typing import TextIO
 #: Modules asked for benchmarks, in order.
 BENCHMARK_MODULES: tuple[str, ...] = (
     "refuel_graph.benchmarks",
-    "refuel_bringup.recording.benchmarks",
+    "refuel_recording.benchmarks",
     "refuel_core.benchmarks_wind",
     "refuel_sim_node.benchmarks",
     "refuel_drogue_node.benchmarks",

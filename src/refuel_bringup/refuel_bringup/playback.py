@@ -104,8 +104,8 @@ def play_main(args: argparse.Namespace) -> int:
     """Run ``refuel bag play`` with parsed arguments (see :mod:`refuel_bringup.commands.bag`)."""
     import refuel_msgs_py as msgs
 
-    from refuel_bringup.recording import BagError, open_bag
-    from refuel_bringup.recording.topic_selection import from_bag_qos
+    from refuel_recording import BagError, open_bag
+    from refuel_recording.topic_selection import from_bag_qos
 
     if not (math.isfinite(args.rate) and args.rate > 0):
         raise CliError("--rate must be > 0", EXIT_USAGE)

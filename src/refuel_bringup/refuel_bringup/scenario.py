@@ -14,7 +14,9 @@ from pathlib import Path
 from typing import Any
 
 from refuel_ampc_node.params import scenario_parameters as ampc_scenario_parameters
+from refuel_core.config_files import config_file
 from refuel_core.params import ParameterError
+from refuel_core.constants import DOCKING_ONLY_HYSTERESIS_M
 from refuel_core.records import Mode
 from refuel_core.scenario import SCENARIO_SECTION, MissionPhase, ScenarioParams, load_scenario_file
 from refuel_drogue_node.node import MEASURED_TOPIC
@@ -23,15 +25,8 @@ from refuel_bringup.orchestration.launch_file import LaunchDescription, LaunchEr
 
 #: Baseline controllers hosted by baseline_node; anything else names its own package's node.
 BASELINES = ("pid", "fuzzy_pid", "ndi")
-#: Range hysteresis that keeps a docking-phase run in DOCKING (no rendezvous controller runs) [m].
-DOCKING_ONLY_HYSTERESIS_M = 1000.0
 #: The truth the controllers subscribe to (remapped onto drogue_node's MEASURED_TOPIC).
 DROGUE_STATE_TOPIC = "/drogue/state"
-_SRC = Path(__file__).resolve().parents[2]
-
-
-def _config(package: str, name: str) -> Path:
-    return _SRC / package / "config" / name
 
 
 def drogue_remaps(scenario: ScenarioParams) -> tuple[tuple[str, str], ...]:
@@ -49,7 +44,7 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
         return NodeSpec(
             name="baseline_node",
             module="refuel_baseline_node.node",
-            params_file=_config("refuel_baseline_node", "baseline_node.yaml"),
+            params_file=config_file("refuel_baseline_node", "baseline_node.yaml"),
             parameters=(("controller", name),),
             remaps=drogue_remaps(scenario),
             required=True,
@@ -58,7 +53,7 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
         return NodeSpec(
             name="ampc_node",
             module="refuel_ampc_node.node",
-            params_file=_config("refuel_ampc_node", "ampc_node.yaml"),
+            params_file=config_file("refuel_ampc_node", "ampc_node.yaml"),
             parameters=ampc_scenario_parameters(scenario),
             remaps=drogue_remaps(scenario),
             required=True,
@@ -74,7 +69,7 @@ def rendezvous_nodes(scenario: ScenarioParams) -> tuple[NodeSpec, ...]:
         NodeSpec(
             name="sac_node",
             module="refuel_sac_node.node",
-            params_file=_config("refuel_sac_node", "sac_node.yaml"),
+            params_file=config_file("refuel_sac_node", "sac_node.yaml"),
             parameters=(("tanker_track_rad", scenario.tanker_track_rad),),
             remaps=drogue_remaps(scenario),
             required=True,
@@ -105,14 +100,14 @@ def mission_launch(scenario: ScenarioParams, scenario_file: Path) -> LaunchDescr
         NodeSpec(
             name="drogue_node",
             module="refuel_drogue_node.node",
-            params_file=_config("refuel_drogue_node", "drogue_node.yaml"),
+            params_file=config_file("refuel_drogue_node", "drogue_node.yaml"),
             parameters=file_param,
             required=True,
         ),
         NodeSpec(
             name="sim_node",
             module="refuel_sim_node.node",
-            params_file=_config("refuel_sim_node", "sim_node.yaml"),
+            params_file=config_file("refuel_sim_node", "sim_node.yaml"),
             parameters=file_param,
             required=True,
         ),
@@ -120,14 +115,14 @@ def mission_launch(scenario: ScenarioParams, scenario_file: Path) -> LaunchDescr
         *rendezvous_nodes(scenario),
         NodeSpec(
             name="mode_switch_node",
-            module="refuel_bringup.mode_switch_node",
+            module="refuel_mission.mode_switch_node",
             parameters=tuple(switch),
             required=True,
         ),
         NodeSpec(
             name="recorder_node",
-            module="refuel_bringup.recorder_node",
-            params_file=_config("refuel_bringup", "recorder_node.yaml"),
+            module="refuel_recording.node",
+            params_file=config_file("refuel_recording", "recorder_node.yaml"),
             parameters=(("record_all", True), ("output", str(bag_path(scenario)))),
         ),
     )

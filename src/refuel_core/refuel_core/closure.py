@@ -11,7 +11,7 @@ capture plane (DESIGN §5: "X against the planned closure profile"):
 
 The AMPC's gated planner (:class:`refuel_ampc_node.reference.ClosurePlanner`) is this profile
 with a hold while the radial error is large; the baselines track this profile itself; the
-mission metrics (:mod:`refuel_bringup.evaluation`) measure every controller's X against it with
+mission metrics (:mod:`refuel_evaluation.metrics`) measure every controller's X against it with
 the planned values below.
 
 Moved here from ``refuel_ampc_node.reference`` (which re-exports it) so that the evaluation and

@@ -75,3 +75,7 @@ RENDEZVOUS_START_RANGE_M = 50.0
 #: MPC prediction and control horizons [steps] (paper Table 1).
 MPC_PREDICTION_HORIZON = 20
 MPC_CONTROL_HORIZON = 5
+
+#: Range hysteresis that keeps a docking-phase run in DOCKING (no rendezvous controller runs)
+#: [m]: far beyond any range a docking approach reaches, so the switch never hands back.
+DOCKING_ONLY_HYSTERESIS_M = 1000.0

@@ -3,7 +3,7 @@
 A scenario is a ``scenario: ros__parameters:`` section (the ROS 2 layout, so every node can read
 its own copy of the same file) that fixes the flight condition, the wind field, the start of the
 run and which controllers fly. The embedded scenarios live in ``refuel_bringup/scenarios/``
-(see refuel_bringup.scenarios):
+(see refuel_core.scenarios):
 
 * ``default`` - the main job: the paper's scenario (wake + sigma_w = 3.0 m/s), bow wave off;
 * ``paper`` - the same, named after the paper;

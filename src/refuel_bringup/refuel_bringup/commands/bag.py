@@ -97,7 +97,7 @@ def _qos_text(qos: Any) -> str:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from refuel_bringup.recording import BagError, bag_summary
+    from refuel_recording import BagError, bag_summary
 
     try:
         summary = bag_summary(args.bag, verify=not args.no_verify)
@@ -158,8 +158,8 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _repair(args: argparse.Namespace) -> int:
-    from refuel_bringup.recording import BagError
-    from refuel_bringup.recording.repair import repair_bag
+    from refuel_recording import BagError
+    from refuel_recording.repair import repair_bag
 
     try:
         result = repair_bag(args.bag, output=args.output)
@@ -179,7 +179,7 @@ def _repair(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace) -> int:
-    from refuel_bringup import recorder_node
+    from refuel_recording import node as recorder_node
 
     argv: list[str] = []
     if args.duration_s is not None and not args.duration_s > 0:

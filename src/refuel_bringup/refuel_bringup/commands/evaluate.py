@@ -24,9 +24,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from refuel_bringup.evaluation import compute_metrics, format_metrics, trace_from_bag
-    from refuel_bringup.plots import plot_run
-    from refuel_bringup.recording.bag_reader import BagError
+    from refuel_evaluation.metrics import compute_metrics, format_metrics, trace_from_bag
+    from refuel_evaluation.plots import plot_run
+    from refuel_recording.bag_reader import BagError
 
     failures = 0
     for name in args.bags:

@@ -41,11 +41,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from refuel_core.params import ParameterError
 
-    from refuel_bringup.evaluation import compute_metrics, format_metrics, trace_from_bag
+    from refuel_evaluation.metrics import compute_metrics, format_metrics, trace_from_bag
     from refuel_bringup.orchestration import LaunchError, ProcessManager
-    from refuel_bringup.plots import plot_run
+    from refuel_evaluation.plots import plot_run
     from refuel_bringup.scenario import launch_description_from
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     overrides = list(args.overrides)
     if args.seed is not None:

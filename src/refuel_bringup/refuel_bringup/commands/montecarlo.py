@@ -1,7 +1,7 @@
 """``refuel montecarlo [SCENARIO] --controllers ampc,pid --seeds 100 [--first-seed 0] [--workers 2]
 [--ray ADDRESS] [--out DIR]``: seeded docking campaigns, one table.
 
-Every run flies the graph's cores in one process (refuel_bringup.inprocess); runs go to a
+Every run flies the graph's cores in one process (refuel_mission.inprocess); runs go to a
 process pool with a progress bar, or to a Ray cluster with ``--ray``. Writes ``runs.csv``,
 ``summary.md`` and ``miss_vs_closure.png`` into ``--out``.
 """
@@ -46,15 +46,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from refuel_core.params import ParameterError
 
-    from refuel_bringup.controllers import CONTROLLER_NAMES
-    from refuel_bringup.montecarlo import (
+    from refuel_mission.registry import CONTROLLER_NAMES
+    from refuel_evaluation.campaign import (
         markdown_table,
         plot_campaign,
         run_campaign,
         summarise,
         write_runs_csv,
     )
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     unknown = [n for n in names if n not in CONTROLLER_NAMES]

@@ -103,7 +103,7 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _subscribe_plan(node: object, topic: str, wait_s: float) -> tuple[str, object]:
-    from refuel_bringup.recording.topic_selection import plan_topics
+    from refuel_recording.topic_selection import plan_topics
 
     snapshot = wait_for_publishers(node, topic, wait_s)
     if snapshot is None:

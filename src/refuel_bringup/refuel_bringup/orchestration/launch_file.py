@@ -305,7 +305,7 @@ def shipped_config_dirs() -> list[Path]:
 
 def _embedded_scenario(name: str) -> Path | None:
     try:
-        from refuel_bringup.scenarios import embedded_scenario_path
+        from refuel_core.scenarios import embedded_scenario_path
     except ImportError:
         return None
     candidate = embedded_scenario_path(name)
@@ -318,7 +318,7 @@ def shipped_launch_names() -> list[str]:
     names = {p.name[: -len(LAUNCH_SUFFIX)] for d in shipped_config_dirs()
              for p in d.glob(f"*{LAUNCH_SUFFIX}")}
     try:
-        from refuel_bringup.scenarios import embedded_scenarios
+        from refuel_core.scenarios import embedded_scenarios
 
         names.update(embedded_scenarios())
     except ImportError:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from refuel_core.constants import DOCKING_ONLY_HYSTERESIS_M
 from refuel_core.controller_guard import ControllerGuard
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import (
@@ -32,9 +33,8 @@ from refuel_msgs_py import convert, from_time_msg, to_time_msg
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 from refuel_sim_node.receiver_sim import PlantFactory, ReceiverSimulation
 
-from refuel_bringup.evaluation import BREAKAWAY_SOURCE, RunTrace
-from refuel_bringup.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
-from refuel_bringup.scenario import DOCKING_ONLY_HYSTERESIS_M
+from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
+from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -1,6 +1,6 @@
 """A publisher process that sends numbered ``std_msgs/String`` messages as fast as it can.
 
-Used by the recorder benchmark and tests: ``python -m refuel_bringup.recording.load_publisher
+Used by the recorder benchmark and tests: ``python -m refuel_recording.load_publisher
 --topic /bench --count 20000 --payload-bytes 200``. Message ``i`` carries ``i`` as a fixed-width
 decimal at the start of its text (:func:`sequence_of` reads it back), so a reader can check
 that every message arrived exactly once. The writer is reliable and keep-all, so it is throttled

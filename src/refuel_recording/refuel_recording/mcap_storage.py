@@ -9,7 +9,7 @@ format to ``mcap.writer.Writer`` so that
   (MCAP spec, "Chunk" and "Footer" records);
 * chunks are compressed with none, lz4 or zstd;
 * each finished chunk goes straight to the operating system (unbuffered file), so a recorder that
-  is killed leaves every complete chunk on disk (see :mod:`refuel_bringup.recording.repair`).
+  is killed leaves every complete chunk on disk (see :mod:`refuel_recording.repair`).
 
 The channel metadata keys follow rosbag2_storage_mcap (Jazzy): ``offered_qos_profiles`` (the
 YAML QoS list) and ``topic_type_hash`` (RIHS01); the schema encoding is ``ros2msg`` or

@@ -2,7 +2,7 @@
 
 Per lockstep step k it waits for ``/receiver/state`` k, ``/drogue/state`` k and the active
 controller's command for k (``/<name>/actuator_cmd``, ``source`` field naming the controller),
-runs the ROS-free :class:`~refuel_bringup.mode_switch.ModeSwitch`, and publishes the chosen
+runs the ROS-free :class:`~refuel_mission.mode_switch.ModeSwitch`, and publishes the chosen
 command (stamped k), ``/refuel/mode`` and, on a breakaway, a ``/refuel/event``. A capture
 ``/refuel/event`` from the drogue moves it to CONTACT.
 """
@@ -30,7 +30,7 @@ from refuel_msgs_py.gen.refuel_msgs import (
     ModeStatus,
 )
 
-from refuel_bringup.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
+from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
 from refuel_graph import qos
 
 NODE_NAME = "mode_switch_node"
@@ -176,7 +176,7 @@ class ModeSwitchNode:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m refuel_bringup.mode_switch_node --ros-args ...``; returns the exit code."""
+    """``python -m refuel_mission.mode_switch_node --ros-args ...``; returns the exit code."""
     return run(lambda args: ModeSwitchNode(args).node, argv)
 
 

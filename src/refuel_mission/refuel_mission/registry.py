@@ -7,22 +7,15 @@ the same law.
 
 from __future__ import annotations
 
-from pathlib import Path
-
+from refuel_core.config_files import node_config_file
 from refuel_core.params import load_params
 from refuel_core.records import Controller
 from refuel_core.scenario import ScenarioParams
 
-_SRC = Path(__file__).resolve().parents[2]
 BASELINE_NAMES = ("pid", "fuzzy_pid", "ndi")
 CONTROLLER_NAMES = ("ampc", *BASELINE_NAMES)
 #: The rendezvous controller of FULL missions.
 RENDEZVOUS_NAME = "sac"
-
-
-def config_file(package: str, node: str) -> Path:
-    """The YAML a node reads by default (``src/<package>/config/<node>.yaml``)."""
-    return _SRC / package / "config" / f"{node}.yaml"
 
 
 def make_controller(name: str, scenario: ScenarioParams) -> Controller:
@@ -33,14 +26,14 @@ def make_controller(name: str, scenario: ScenarioParams) -> Controller:
         params = load_params(
             BaselineNodeParams,
             "baseline_node",
-            params_file=config_file("refuel_baseline_node", "baseline_node"),
+            params_file=node_config_file("refuel_baseline_node", "baseline_node"),
             overrides=[f"controller:={name}"],
         )
         return build_controller(params)
     if name == "ampc":
         from refuel_ampc_node.node import build_ampc_controller
 
-        return build_ampc_controller(config_file("refuel_ampc_node", "ampc_node"), scenario)
+        return build_ampc_controller(node_config_file("refuel_ampc_node", "ampc_node"), scenario)
     if name == RENDEZVOUS_NAME:
         from refuel_sac_node.node import SacNodeParams, load_policy
         from refuel_sac_node.policy import SacRendezvousController
@@ -50,7 +43,7 @@ def make_controller(name: str, scenario: ScenarioParams) -> Controller:
         sac_params = load_params(
             SacNodeParams,
             SAC_NODE,
-            params_file=config_file("refuel_sac_node", SAC_NODE),
+            params_file=node_config_file("refuel_sac_node", SAC_NODE),
             overrides=[f"tanker_track_rad:={scenario.tanker_track_rad}"],
         )
         return SacRendezvousController(

@@ -52,6 +52,7 @@ from refuel_core.constants import (
     SURFACE_RATE_LIMIT_RADPS,
 )
 from refuel_core.frames import enu_to_ned, ned_to_tanker
+from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -64,37 +65,8 @@ DEFAULT_CLOSURE_ACCEL_MPS2 = PLANNED_CLOSURE_ACCEL_MPS2
 V0_FIT_S = 0.2
 #: Default start of the RMSE window after the first step [s] (lets the handover transient pass).
 DEFAULT_WINDOW_START_S = 2.0
-#: ``source`` of the commands the mode switch issues itself during a breakaway.
-BREAKAWAY_SOURCE = "breakaway"
 #: Relative tolerance on limits when counting saturation (float round-off of clipped commands).
 _LIMIT_TOLERANCE = 1e-9
-
-
-@dataclass(frozen=True)
-class RunTrace:
-    """Time series of one run. t_s (T,); rel_tanker_m (T, 3); pitch_rad (T,);
-    command_t_s (C,); surfaces_cmd_rad (C, 3) commanded (elevator, aileron, rudder);
-    controller_commands: how many of the C commands (the first ones) a controller issued before
-    the mode switch's own breakaway commands took over (saturation counts only those)."""
-
-    t_s: FloatArray
-    rel_tanker_m: FloatArray
-    pitch_rad: FloatArray
-    command_t_s: FloatArray
-    surfaces_cmd_rad: FloatArray
-    contact: bool
-    crossed: bool
-    miss_distance_m: float
-    closure_speed_mps: float
-    breakaway: bool
-    breakaway_reason: str
-    crossing_t_s: float
-    controller_commands: int = -1
-
-    def n_controller_commands(self) -> int:
-        """Commands issued by a controller (all of them when not recorded)."""
-        n = len(self.surfaces_cmd_rad)
-        return n if self.controller_commands < 0 else min(self.controller_commands, n)
 
 
 @dataclass(frozen=True)
@@ -264,7 +236,7 @@ def trace_from_bag(path: str | Path, tanker_track_rad: float = 0.0) -> RunTrace:
     """Read a mission bag into a :class:`RunTrace` (BagError for unreadable bags)."""
     from refuel_msgs_py.gen.refuel_msgs import DockingEvent
 
-    from refuel_bringup.recording.bag_reader import open_bag
+    from refuel_recording.bag_reader import open_bag
 
     receiver: dict[int, tuple[float, FloatArray, float]] = {}
     drogue: dict[int, FloatArray] = {}

@@ -2,7 +2,7 @@
 
 A recorder killed with SIGKILL (or a crash of the machine) leaves ``<bag>/<bag>.mcap`` without
 its summary and footer and without ``metadata.yaml``. :func:`repair_bag` scans the file
-(:func:`refuel_bringup.recording.mcap_scan.scan_mcap`), keeps every complete, CRC-valid chunk and
+(:func:`refuel_recording.mcap_scan.scan_mcap`), keeps every complete, CRC-valid chunk and
 writes a complete bag (MCAP with summary, plus ``metadata.yaml``) from those messages, with the
 schemas, type hashes and QoS profiles of the original channels.
 
@@ -18,9 +18,9 @@ from pathlib import Path
 from rosbags.interfaces import Qos
 from rosbags.rosbag2.metadata import parse_qos
 
-from refuel_bringup.recording.bag_reader import BagError, BagProblem
-from refuel_bringup.recording.bag_writer import BagWriter, BagWriterError, Compression
-from refuel_bringup.recording.mcap_scan import ScanResult, scan_mcap
+from refuel_recording.bag_reader import BagError, BagProblem
+from refuel_recording.bag_writer import BagWriter, BagWriterError, Compression
+from refuel_recording.mcap_scan import ScanResult, scan_mcap
 
 #: Suffix given to the original file when a bag is repaired in place.
 DAMAGED_SUFFIX = ".damaged"

@@ -2,7 +2,7 @@
 
 :class:`BagWriter` drives rosbags' rosbag2 ``Writer`` (connections, QoS serialisation,
 ``metadata.yaml``) with a storage plugin on the MCAP reference writer
-(:mod:`refuel_bringup.recording.mcap_storage`): message definitions embedded in schema records,
+(:mod:`refuel_recording.mcap_storage`): message definitions embedded in schema records,
 chunks with CRCs, optional lz4/zstd chunk compression. Writing pre-serialised bytes avoids the
 deserialisation cost (DESIGN §2, §7).
 
@@ -39,12 +39,12 @@ from rosbags.interfaces import (
 )
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 
-from refuel_bringup.recording.definitions import (
+from refuel_recording.definitions import (
     DefinitionSource,
     UnknownTypeError,
     default_definition,
 )
-from refuel_bringup.recording.mcap_storage import Compression, McapStorage
+from refuel_recording.mcap_storage import Compression, McapStorage
 
 #: rosbag2 bag format version written (Jazzy writes version 9).
 ROSBAG2_VERSION: Final[Literal[9]] = 9

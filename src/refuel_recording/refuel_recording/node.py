@@ -1,10 +1,10 @@
 """The recorder node: raw CDR samples off DDS into a rosbag2 MCAP bag.
 
-``python -m refuel_bringup.recorder_node --ros-args --params-file config/recorder_node.yaml``
+``python -m refuel_recording.node --ros-args --params-file config/recorder_node.yaml``
 (or ``refuel bag record``). It records the listed ``topics`` or, with ``record_all``, every topic
 that appears in the graph (polled every ``discovery_period_s``). Each topic is subscribed when its
 first publisher is discovered, raw (no deserialisation), with a reader QoS that matches every
-publisher (:mod:`refuel_bringup.recording.topic_selection`); the publishers' QoS goes into the bag
+publisher (:mod:`refuel_recording.topic_selection`); the publishers' QoS goes into the bag
 so ``ros2 bag play`` / ``refuel bag play`` republish with it. Each sample is written with its
 receive time, or the node's ``/clock`` time when ``use_sim_time`` is set.
 
@@ -31,14 +31,14 @@ from refuel_graph.log import get_logger
 from refuel_graph.names import InvalidNameError
 from refuel_graph.runtime import Node, RawSample
 
-from refuel_bringup.recording.bag_writer import (
+from refuel_recording.bag_writer import (
     DEFAULT_CHUNK_SIZE_BYTES,
     MIN_CHUNK_SIZE_BYTES,
     BagWriter,
     BagWriterError,
     Compression,
 )
-from refuel_bringup.recording.topic_selection import (
+from refuel_recording.topic_selection import (
     DEFAULT_EXCLUDED_TOPICS,
     TopicPlan,
     plan_topics,

@@ -1,6 +1,6 @@
 """Monte Carlo campaigns: many seeded docking runs in parallel processes, or on a Ray cluster.
 
-Each run is :func:`refuel_bringup.inprocess.run_docking` (the graph's cores and message
+Each run is :func:`refuel_mission.inprocess.run_docking` (the graph's cores and message
 conversion in one process) for ``scenario.with_seed(seed)``. On one machine the runs go to a
 process pool with a progress bar; with ``ray_address`` they go to a Ray cluster
 (``ray.init(address=...)``, DESIGN §6) — never a home-made scheduler.
@@ -20,7 +20,7 @@ import numpy as np
 from refuel_core.scenario import MissionPhase, ScenarioParams
 from refuel_core.threads import limit_math_threads
 
-from refuel_bringup.evaluation import DockingMetrics, compute_metrics, wilson_interval
+from refuel_evaluation.metrics import DockingMetrics, compute_metrics, wilson_interval
 
 J = TypeVar("J")
 R = TypeVar("R")
@@ -37,8 +37,8 @@ class RunResult:
 
 def run_one(scenario: ScenarioParams, controller_name: str, seed: int) -> RunResult:
     """Fly ``scenario`` with ``seed`` and the named controller (in this process)."""
-    from refuel_bringup.controllers import RENDEZVOUS_NAME, make_controller
-    from refuel_bringup.inprocess import run_mission
+    from refuel_mission.registry import RENDEZVOUS_NAME, make_controller
+    from refuel_mission.inprocess import run_mission
 
     seeded = scenario.with_seed(seed)
     rendezvous = (

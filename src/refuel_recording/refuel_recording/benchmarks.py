@@ -2,7 +2,7 @@
 
 * ``bag_write_msgs_per_s``: :class:`BagWriter` alone writing pre-serialised ~200-byte messages.
 * ``recorder_msgs_per_s``: end to end through DDS on loopback: a publisher process
-  (:mod:`refuel_bringup.recording.load_publisher`, reliable keep-all) blasts N messages, the
+  (:mod:`refuel_recording.load_publisher`, reliable keep-all) blasts N messages, the
   recorder node (its own process) takes the raw samples and writes the bag; the rate is N over
   the span of the receive times in the bag. ``recorder_lost_msgs`` is N minus the messages read
   back (each sequence number must appear exactly once, or the difference counts as lost).
@@ -18,9 +18,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from refuel_bringup.recording.bag_reader import open_bag
-from refuel_bringup.recording.bag_writer import BagWriter
-from refuel_bringup.recording.load_publisher import payload, sequence_of
+from refuel_recording.bag_reader import open_bag
+from refuel_recording.bag_writer import BagWriter
+from refuel_recording.load_publisher import payload, sequence_of
 
 #: Message size of the benchmarks [bytes] (the issue's "~200-byte message").
 PAYLOAD_BYTES = 200
@@ -62,7 +62,7 @@ def recorder_rate(n: int, directory: Path) -> tuple[float, int]:
     env = _bench_env()
     recorder = subprocess.Popen(
         [
-            sys.executable, "-m", "refuel_bringup.recorder_node", "--ros-args",
+            sys.executable, "-m", "refuel_recording.node", "--ros-args",
             "-p", f"topics:=[{TOPIC}]", "-p", f"output:={bag_path}",
             "-p", f"max_messages:={n}", "-p", f"duration_s:={RUN_TIMEOUT_S}",
         ],
@@ -74,7 +74,7 @@ def recorder_rate(n: int, directory: Path) -> tuple[float, int]:
     try:
         publisher = subprocess.run(
             [
-                sys.executable, "-m", "refuel_bringup.recording.load_publisher",
+                sys.executable, "-m", "refuel_recording.load_publisher",
                 "--topic", TOPIC, "--count", str(n), "--payload-bytes", str(PAYLOAD_BYTES),
             ],
             env=env,

@@ -1,5 +1,5 @@
 # Parameters of the recorder node (refuel_bringup/recorder_node.py, RecorderParams).
-# python -m refuel_bringup.recorder_node --ros-args --params-file recorder_node.yaml
+# python -m refuel_recording.node --ros-args --params-file recorder_node.yaml
 recorder_node:
   ros__parameters:
     output: ""                 # bag folder to create; "" = bags/recording_<UTC time> in the cwd

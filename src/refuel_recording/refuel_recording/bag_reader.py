@@ -38,7 +38,7 @@ from rosbags.interfaces import Connection, MessageDefinitionFormat, Qos
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
-from refuel_bringup.recording.mcap_scan import FooterState, check_footer, scan_mcap
+from refuel_recording.mcap_scan import FooterState, check_footer, scan_mcap
 
 #: Nanoseconds per second.
 NS_PER_S = 1_000_000_000

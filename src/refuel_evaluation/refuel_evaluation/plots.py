@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 from refuel_core.constants import CAPTURE_RADIUS_M, RAD_TO_DEG, SURFACE_LIMIT_RAD
 
-from refuel_bringup.evaluation import DockingMetrics, RunTrace
+from refuel_core.trace import RunTrace
+from refuel_evaluation.metrics import DockingMetrics
 
 
 def plot_run(trace: RunTrace, metrics: DockingMetrics, path: Path, title: str = "") -> Path:

@@ -1,9 +1,9 @@
 """ROS-free recording: rosbag2 MCAP bags of raw CDR (writer, reader, repair, benchmarks).
 
-Nothing in this package touches DDS; :mod:`refuel_bringup.recorder_node` feeds it raw samples.
+Nothing in this package touches DDS; :mod:`refuel_recording.node` feeds it raw samples.
 """
 
-from refuel_bringup.recording.bag_reader import (
+from refuel_recording.bag_reader import (
     BagError,
     BagMessage,
     BagSummary,
@@ -11,7 +11,7 @@ from refuel_bringup.recording.bag_reader import (
     bag_summary,
     open_bag,
 )
-from refuel_bringup.recording.bag_writer import BagWriter, BagWriterError, Compression
+from refuel_recording.bag_writer import BagWriter, BagWriterError, Compression
 
 __all__ = [
     "BagError",

@@ -1,0 +1,1 @@
+"""refuel_evaluation: docking metrics, the campaign runner, summaries and plots."""

@@ -1,0 +1,1 @@
+"""refuel_mission: the mode switch, the mission plan, the controller registry and the in-process runner."""

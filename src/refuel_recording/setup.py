@@ -1,0 +1,28 @@
+"""colcon/ament_python build of refuel_recording (inside a ROS 2 Jazzy workspace).
+
+Outside ROS, the repository root's pyproject.toml installs every package at once.
+"""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE_NAME = "refuel_recording"
+
+setup(
+    name=PACKAGE_NAME,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE_NAME]),
+        ("share/" + PACKAGE_NAME, ["package.xml"]),
+        ("share/" + PACKAGE_NAME + "/config", glob("config/*.yaml")),
+    ],
+    package_data={"": ["*.yaml", "*.xml", "*.json", "*.npz", "*.zip", "py.typed"]},
+    include_package_data=True,
+    install_requires=["setuptools"],
+    zip_safe=False,
+    description="MCAP recorder node, rosbag2 bag writer, reader and repair",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ['recorder_node = refuel_recording.node:main']},
+)
