@@ -16,6 +16,6 @@ launch:
       args: [listener]
     - name: recorder_node
       module: refuel_recording.node
-      params_file: recorder_node.yaml
+      params_file: package://refuel_recording/recorder_node.yaml
       parameters:
         record_all: true

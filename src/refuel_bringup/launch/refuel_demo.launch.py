@@ -4,8 +4,8 @@
 
 Starts the same processes as ``refuel launch config/demo_launch.yaml``: refuel_graph's demo
 talker and listener, and the MCAP recorder (a launch_ros ``Node``: the ``recorder_node``
-console script that colcon installs in ``lib/refuel_bringup``), with the parameter files
-installed in ``share/refuel_bringup/config``. The demo roles have no console script, so they run
+console script that colcon installs in ``lib/refuel_recording``), with the parameter files
+installed in ``share/refuel_bringup/config`` and ``share/refuel_recording/config``. The demo roles have no console script, so they run
 as ``python3 -m refuel_graph.demo ROLE`` with the same ``--ros-args`` a launch_ros Node passes.
 
 NOT TESTED HERE: the machines this project is built on have no ROS 2 (rclpy and launch_ros are
@@ -31,6 +31,7 @@ def _demo(role, params_file=None):
 
 def generate_launch_description():
     config = os.path.join(get_package_share_directory("refuel_bringup"), "config")
+    recorder_config = os.path.join(get_package_share_directory("refuel_recording"), "config")
     return LaunchDescription(
         [
             DeclareLaunchArgument(
@@ -39,10 +40,10 @@ def generate_launch_description():
             _demo("talker", os.path.join(config, "demo_talker.yaml")),
             _demo("listener"),
             Node(
-                package="refuel_bringup",
+                package="refuel_recording",
                 executable="recorder_node",
                 name="recorder_node",
-                parameters=[os.path.join(config, "recorder_node.yaml")],
+                parameters=[os.path.join(recorder_config, "recorder_node.yaml")],
                 output="screen",
                 condition=IfCondition(LaunchConfiguration("record")),
             ),

@@ -45,6 +45,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from refuel_core.config_files import ConfigFileNotFound, config_file
 from refuel_graph.names import InvalidNameError, validate_node_name
 
 #: Default time allowed for every node to appear and every waited-for topic to match [s].
@@ -54,6 +55,8 @@ DEFAULT_READY_TIMEOUT_S = 30.0
 DEFAULT_STOP_TIMEOUT_S = 5.0
 #: File name ending of the launch files ``refuel launch NAME`` finds in the shipped config.
 LAUNCH_SUFFIX = "_launch.yaml"
+#: A ``params_file`` naming a package's shipped configuration: ``package://<package>/<file>``.
+PACKAGE_URL_PREFIX = "package://"
 #: Modules that may turn a non-launch YAML (a scenario) into a launch description.
 RESOLVER_MODULES: tuple[str, ...] = ("refuel_bringup.scenario",)
 
@@ -199,6 +202,24 @@ def _positive(where: str, field: str, value: Any, default: float) -> float:
     return float(value)
 
 
+def _params_file(where: str, field: str, base: Path, text: str) -> Path:
+    """A node's parameter file: ``package://<package>/<file>`` is a package's shipped
+    configuration (source tree or colcon ``share/``), anything else a path relative to the
+    launch file's folder."""
+    if text.startswith(PACKAGE_URL_PREFIX):
+        package, _, filename = text[len(PACKAGE_URL_PREFIX) :].partition("/")
+        if not package or not filename:
+            raise _err(where, field, f"{text}: expected {PACKAGE_URL_PREFIX}<package>/<file>")
+        try:
+            return config_file(package, filename)
+        except ConfigFileNotFound as exc:
+            raise _err(where, field, str(exc)) from None
+    path = (base / text).resolve()
+    if not path.is_file():
+        raise _err(where, field, f"{text} does not exist")
+    return path
+
+
 def _node(where: str, base: Path, index: int, raw: Any) -> NodeSpec:
     field = f"nodes[{index}]"
     if not isinstance(raw, Mapping):
@@ -219,9 +240,7 @@ def _node(where: str, base: Path, index: int, raw: Any) -> NodeSpec:
     if raw.get("params_file") is not None:
         if not isinstance(raw["params_file"], str):
             raise _err(where, f"{field}.params_file", "expected a path")
-        params_file = (base / raw["params_file"]).resolve()
-        if not params_file.is_file():
-            raise _err(where, f"{field}.params_file", f"{raw['params_file']} does not exist")
+        params_file = _params_file(where, f"{field}.params_file", base, raw["params_file"])
     parameters = raw.get("parameters") or {}
     if not isinstance(parameters, Mapping) or not all(isinstance(k, str) for k in parameters):
         raise _err(where, f"{field}.parameters", "expected a map of name: value")
