@@ -16,10 +16,9 @@ from typing import Any
 from refuel_ampc_node.params import scenario_parameters as ampc_scenario_parameters
 from refuel_core.config_files import config_file
 from refuel_core.params import ParameterError
-from refuel_core.constants import DOCKING_ONLY_HYSTERESIS_M
-from refuel_core.records import Mode
 from refuel_core.scenario import SCENARIO_SECTION, MissionPhase, ScenarioParams, load_scenario_file
 from refuel_drogue_node.node import MEASURED_TOPIC
+from refuel_mission.plan import plan_mission
 
 from refuel_bringup.orchestration.launch_file import LaunchDescription, LaunchError, NodeSpec
 
@@ -84,31 +83,21 @@ def bag_path(scenario: ScenarioParams) -> Path:
 
 
 def mission_launch(scenario: ScenarioParams, scenario_file: Path) -> LaunchDescription:
-    """The launch description of one run."""
-    file_param = (("scenario_file", str(scenario_file)),)
-    docking_only = scenario.phase is MissionPhase.DOCKING
-    switch: list[tuple[str, Any]] = [
-        ("switch.docking_controller", scenario.docking_controller),
-        ("switch.time_limit_s", scenario.time_limit_s),
-    ]
-    if docking_only:
-        switch += [
-            ("start_mode", Mode.DOCKING.value),
-            ("switch.hysteresis_m", DOCKING_ONLY_HYSTERESIS_M),
-        ]
+    """The launch description of one run: every node's parameters from the mission plan."""
+    plan = plan_mission(scenario)
     nodes = (
         NodeSpec(
             name="drogue_node",
             module="refuel_drogue_node.node",
             params_file=config_file("refuel_drogue_node", "drogue_node.yaml"),
-            parameters=file_param,
+            parameters=plan.drogue_parameters(scenario_file),
             required=True,
         ),
         NodeSpec(
             name="sim_node",
             module="refuel_sim_node.node",
             params_file=config_file("refuel_sim_node", "sim_node.yaml"),
-            parameters=file_param,
+            parameters=plan.sim_parameters(scenario_file),
             required=True,
         ),
         controller_node(scenario, scenario_file),
@@ -116,7 +105,7 @@ def mission_launch(scenario: ScenarioParams, scenario_file: Path) -> LaunchDescr
         NodeSpec(
             name="mode_switch_node",
             module="refuel_mission.mode_switch_node",
-            parameters=tuple(switch),
+            parameters=plan.mode_switch_parameters(),
             required=True,
         ),
         NodeSpec(

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from refuel_core.constants import DOCKING_ONLY_HYSTERESIS_M
 from refuel_core.controller_guard import ControllerGuard
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import (
@@ -26,6 +25,7 @@ from refuel_core.records import (
 )
 from refuel_core.scenario import MissionPhase, ScenarioParams
 from refuel_core.sensing import RelativeNavigation
+from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
 from refuel_drogue_node.capture import CaptureEvent
 from refuel_drogue_node.drogue_sim import build_hose_drogue
 from refuel_drogue_node.hose_params import HoseDrogueParams
@@ -33,13 +33,11 @@ from refuel_msgs_py import convert, from_time_msg, to_time_msg
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 from refuel_sim_node.receiver_sim import PlantFactory, ReceiverSimulation
 
-from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
-from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
+from refuel_mission.mode_switch import ModeSwitch, StampedCommand
+from refuel_mission.plan import RENDEZVOUS_CONTROLLER, plan_mission
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Simulated time flown after CONTACT or BREAKAWAY [s] (sim_node's end_hold_s default).
-END_HOLD_S = 2.0
 #: Command before a controller's first finite one (the nodes' NEUTRAL_COMMAND).
 NEUTRAL_COMMAND = ActuatorCommand(0.0, 0.0, 0.0, 0.5)
 
@@ -115,9 +113,14 @@ def run_mission(
     full = scenario.phase is MissionPhase.FULL
     if full and rendezvous is None:
         raise ValueError("a FULL mission needs a rendezvous controller")
+    plan = plan_mission(
+        scenario,
+        docking.name,
+        rendezvous.name if rendezvous is not None else RENDEZVOUS_CONTROLLER,
+    )
     hose = build_hose_drogue(
         scenario if hose_scenario is None else hose_scenario,
-        hose_params if hose_params is not None else HoseDrogueParams(),
+        hose_params if hose_params is not None else plan.hose,
     )
     guards = {docking.name: ControllerGuard(docking, NEUTRAL_COMMAND)}
     if full and rendezvous is not None:
@@ -125,19 +128,15 @@ def run_mission(
     # What the controllers see of the drogue (the graph's /drogue/measured); the mode switch,
     # the capture and the metrics keep the truth.
     navigation = RelativeNavigation(scenario.sensing, scenario.control_period_s, scenario.seed)
-    with ReceiverSimulation(scenario, aircraft=aircraft, plant_factory=receiver_plant) as sim:
+    with ReceiverSimulation(
+        scenario, plan.plant, aircraft=aircraft, plant_factory=receiver_plant
+    ) as sim:
         drogue0 = wire_drogue(hose.state(), 0)
         if drogue0 is None:
             raise RuntimeError("initial drogue state is not finite")
         state = sim.place(drogue0.pos_ned_m, drogue0.t_s)
-        switch_params = ModeSwitchParams(
-            rendezvous_controller=rendezvous.name if rendezvous is not None else "sac",
-            docking_controller=docking.name,
-            time_limit_s=scenario.time_limit_s,
-            hysteresis_m=ModeSwitchParams().hysteresis_m if full else DOCKING_ONLY_HYSTERESIS_M,
-        )
-        switch = ModeSwitch(switch_params)
-        switch.mode = Mode.RENDEZVOUS if full else Mode.DOCKING
+        switch = ModeSwitch(plan.switch)
+        switch.mode = plan.start_mode
         track = scenario.tanker_track_rad
         end_s = scenario.time_limit_s
         t_list: list[float] = []
@@ -171,20 +170,24 @@ def run_mission(
             for name, guard in guards.items():
                 out = guard.step(receiver, seen)
                 commands[name] = StampedCommand(t_wire, out.command, out.status)
+            # What mode_switch_node knows of a receiver state that did not survive the wire.
+            unknown = np.full(3, math.nan)
             decision = switch.update(
                 t_wire,
-                state.probe_tip_ned_m if receiver is None else receiver.probe_tip_ned_m,
-                state.vel_ned_mps if receiver is None else receiver.vel_ned_mps,
+                unknown if receiver is None else receiver.probe_tip_ned_m,
+                unknown if receiver is None else receiver.vel_ned_mps,
                 drogue,
                 track,
                 commands,
             )
             if decision.mode is Mode.BREAKAWAY and decision.changed:
                 breakaway_reason = decision.reason
-            if tick.capture is not None and tick.capture.captured:
+            # CONTACT from the drogue state of this step (DrogueState.engaged), after the
+            # step's decision, as mode_switch_node takes it.
+            if hose.engaged:
                 switch.notify_contact()
             if decision.mode in (Mode.CONTACT, Mode.BREAKAWAY):
-                end_s = min(end_s, t_wire + END_HOLD_S)
+                end_s = min(end_s, t_wire + plan.end_hold_s)
             applied = (
                 decision.command
                 if decision.command is not None

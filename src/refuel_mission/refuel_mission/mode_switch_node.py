@@ -1,19 +1,27 @@
 """mode_switch_node: the only publisher of ``/receiver/actuator_cmd`` (DESIGN §4).
 
-Per lockstep step k it waits for ``/receiver/state`` k, ``/drogue/state`` k and the active
-controller's command for k (``/<name>/actuator_cmd``, ``source`` field naming the controller),
-runs the ROS-free :class:`~refuel_mission.mode_switch.ModeSwitch`, and publishes the chosen
-command (stamped k), ``/refuel/mode`` and, on a breakaway, a ``/refuel/event``. A capture
-``/refuel/event`` from the drogue moves it to CONTACT.
+Per lockstep step k it waits for ``/receiver/state`` k, ``/drogue/state`` k and the command for
+k of *every* controller the graph runs (``/<name>/actuator_cmd``, ``source`` naming the
+controller): the rendezvous and the docking controller of a FULL mission, the docking controller
+alone otherwise. Waiting for all of them, not only the active one, is what makes the step's
+decision independent of the order in which messages arrive: a step that hands over from one
+controller to the other needs the new controller's command for that same step, exactly as the
+in-process runner has it. It then runs the ROS-free
+:class:`~refuel_mission.mode_switch.ModeSwitch` and publishes the chosen command (stamped k),
+``/refuel/mode`` and, on a breakaway, a ``/refuel/event``. CONTACT is taken from the drogue state
+of step k itself (``engaged``: the drogue latched on the probe in that step's tick), applied
+after the step's decision, as in :func:`refuel_mission.inprocess.run_mission`.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from refuel_core.params import param
 from refuel_core.records import AircraftState as AircraftRecord
 from refuel_core.records import DrogueState as DrogueRecord
@@ -30,8 +38,8 @@ from refuel_msgs_py.gen.refuel_msgs import (
     ModeStatus,
 )
 
-from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
 from refuel_graph import qos
+from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
 
 NODE_NAME = "mode_switch_node"
 
@@ -49,6 +57,10 @@ class ModeSwitchNodeParams:
 
     start_mode: Mode = param(Mode.RENDEZVOUS, "mode at step 0 (docking for docking-phase runs)")
     switch: ModeSwitchParams = param(ModeSwitchParams(), "state machine thresholds")
+    tanker_track_rad: float = param(
+        0.0, "tanker ground track, clockwise from north [rad] (the frame of the docking errors)",
+        low=-math.pi, high=math.pi,
+    )
 
 
 class ModeSwitchNode:
@@ -65,57 +77,60 @@ class ModeSwitchNode:
         self.pub_mode = n.create_publisher(ModeStatus, "/refuel/mode", qos.DEFAULT)
         self.pub_event = n.create_publisher(DockingEvent, "/refuel/event", qos.DEFAULT)
         self.outputs = StepOutputs()
-        self._receiver: dict[int, AircraftRecord] = {}
-        self._drogue: dict[int, DrogueRecord] = {}
+        # Per step: the receiver's time [s] and state (None when not finite), the drogue (None
+        # when not finite: the switch breaks away on it) and whether it is latched.
+        self._receiver: dict[int, tuple[float, AircraftRecord | None]] = {}
+        self._drogue: dict[int, DrogueRecord | None] = {}
+        self._engaged: dict[int, bool] = {}
         self._commands: dict[str, dict[int, StampedCommand]] = {}
-        self._tanker_track_rad = 0.0
+        self._tanker_track_rad = p.tanker_track_rad
+        self.expected_controllers = expected_controllers(p)
         n.create_subscription(AircraftState, "/receiver/state", self._on_receiver, qos.DEFAULT)
         n.create_subscription(DrogueState, "/drogue/state", self._on_drogue, qos.DEFAULT)
-        n.create_subscription(DockingEvent, "/refuel/event", self._on_event, qos.DEFAULT)
-        for name in {p.switch.rendezvous_controller, p.switch.docking_controller}:
+        for name in self.expected_controllers:
+            self._commands[name] = {}
             n.create_subscription(
                 ActuatorCommand, f"/{name}/actuator_cmd", self._on_command, qos.DEFAULT
             )
 
     def _on_receiver(self, msg: AircraftState) -> None:
-        record = convert.aircraft_state_from_msg(msg)
-        if record is not None:
-            self._receiver[int(msg.step)] = record
-        self._try(int(msg.step))
+        step = int(msg.step)
+        if not self.outputs.is_done(step):
+            t_s = from_time_msg(msg.header.stamp)
+            self._receiver[step] = (t_s, convert.aircraft_state_from_msg(msg))
+        self._try(step)
 
     def _on_drogue(self, msg: DrogueState) -> None:
-        record = convert.drogue_state_from_msg(msg)
-        if record is not None:
-            self._drogue[int(msg.step)] = record
-        self._try(int(msg.step))
+        step = int(msg.step)
+        if not self.outputs.is_done(step):
+            self._drogue[step] = convert.drogue_state_from_msg(msg)
+            self._engaged[step] = bool(msg.engaged)
+        self._try(step)
 
     def _on_command(self, msg: ActuatorCommand) -> None:
-        command, status = convert.command_from_msg(msg)
-        stamped = StampedCommand(from_time_msg(msg.header.stamp), command, status)
-        self._commands.setdefault(msg.source, {})[int(msg.step)] = stamped
-        self._try(int(msg.step))
-
-    def _on_event(self, msg: DockingEvent) -> None:
-        if msg.kind == DockingEvent.KIND_CONTACT and msg.success:
-            self.switch.notify_contact()
+        step = int(msg.step)
+        by_step = self._commands.get(msg.source)
+        if by_step is not None and not self.outputs.is_done(step):
+            command, status = convert.command_from_msg(msg)
+            by_step[step] = StampedCommand(from_time_msg(msg.header.stamp), command, status)
+        self._try(step)
 
     def _try(self, step: int) -> None:
         if self.outputs.is_done(step):
             self.outputs.replay(step)
             return
-        receiver, drogue = self._receiver.get(step), self._drogue.get(step)
-        if receiver is None or drogue is None:
+        if step not in self._receiver or step not in self._drogue:
             return
-        active = self._active_name()
-        commands = {
-            name: by_step[step] for name, by_step in self._commands.items() if step in by_step
-        }
-        if active not in commands and self.switch.mode is not Mode.BREAKAWAY:
+        if any(step not in self._commands[name] for name in self.expected_controllers):
             return
+        t_s, receiver = self._receiver[step]
+        drogue = self._drogue[step]
+        commands = {name: self._commands[name][step] for name in self.expected_controllers}
+        unknown = np.full(3, math.nan)
         decision = self.switch.update(
-            receiver.t_s,
-            receiver.probe_tip_ned_m,
-            receiver.vel_ned_mps,
+            t_s,
+            unknown if receiver is None else receiver.probe_tip_ned_m,
+            unknown if receiver is None else receiver.vel_ned_mps,
             drogue,
             self._tanker_track_rad,
             commands,
@@ -127,7 +142,7 @@ class ModeSwitchNode:
                     self.pub_cmd,
                     convert.command_to_msg(
                         decision.command,
-                        t_s=receiver.t_s,
+                        t_s=t_s,
                         step=step,
                         source=decision.active_controller,
                     ),
@@ -137,7 +152,7 @@ class ModeSwitchNode:
             (
                 self.pub_mode,
                 ModeStatus(
-                    header=convert.header(receiver.t_s),
+                    header=convert.header(t_s),
                     step=step,
                     mode=MODE_CODES[decision.mode],
                     active_controller=decision.active_controller,
@@ -151,7 +166,7 @@ class ModeSwitchNode:
                 (
                     self.pub_event,
                     DockingEvent(
-                        header=convert.header(receiver.t_s),
+                        header=convert.header(t_s),
                         step=step,
                         kind=DockingEvent.KIND_BREAKAWAY,
                         success=False,
@@ -159,20 +174,31 @@ class ModeSwitchNode:
                     ),
                 )
             )
+        if self._engaged[step]:
+            self.switch.notify_contact()
         self.outputs.publish(step, outputs)
         self._forget_before(step)
 
-    def _active_name(self) -> str:
-        s = self.params.switch
-        return (
-            s.rendezvous_controller if self.switch.mode is Mode.RENDEZVOUS else s.docking_controller
-        )
-
     def _forget_before(self, step: int) -> None:
-        tables: list[dict[int, Any]] = [self._receiver, self._drogue, *self._commands.values()]
+        tables: list[dict[int, Any]] = [
+            self._receiver,
+            self._drogue,
+            self._engaged,
+            *self._commands.values(),
+        ]
         for table in tables:
             for old in [k for k in table if k <= step]:
                 del table[old]
+
+
+def expected_controllers(params: ModeSwitchNodeParams) -> tuple[str, ...]:
+    """The controllers whose command for a step the switch waits for: both for a mission that
+    starts in RENDEZVOUS (FULL), the docking controller alone for a docking-phase run (no
+    rendezvous node runs then)."""
+    switch = params.switch
+    if params.start_mode is Mode.RENDEZVOUS:
+        return (switch.rendezvous_controller, switch.docking_controller)
+    return (switch.docking_controller,)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

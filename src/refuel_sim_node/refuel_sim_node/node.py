@@ -1,10 +1,11 @@
 """sim_node: the receiver plant on the graph; the only clock (DESIGN §4).
 
 Lockstep (default): waits for the drogue's initial state (``/drogue/state`` step 0), places the
-receiver, publishes step 0, then advances one control period each time the
-``/receiver/actuator_cmd`` for the current step arrives. Real time: a wall-clock timer steps
-the plant with the latest command. Publishes ``/clock``, ``/receiver/state``, ``/receiver/odom``,
-``/tanker/odom`` and ``/tf``.
+receiver, publishes step 0, then advances one control period each time both the
+``/receiver/actuator_cmd`` and the ``/refuel/mode`` of the current step have arrived, in either
+order (the mode decides when the run ends: ``end_hold_s`` after CONTACT or BREAKAWAY). Real
+time: a wall-clock timer steps the plant with the latest command. Publishes ``/clock``,
+``/receiver/state``, ``/receiver/odom``, ``/tanker/odom`` and ``/tf``.
 """
 
 from __future__ import annotations
@@ -80,6 +81,9 @@ class SimNode:
         n.create_subscription(ModeStatus, "/refuel/mode", self._on_mode, qos.DEFAULT)
         self._end_s = scenario.time_limit_s
         self._latest_command = self.sim.trim_command()
+        # Lockstep: what has arrived for the current step (command, and whether its mode did).
+        self._step_command: CommandRecord | None = None
+        self._step_mode_seen = False
         self._last_state: AircraftState | None = None
         self._advanced = False
         if self.params.lockstep:
@@ -105,12 +109,25 @@ class SimNode:
             return
         if msg.step != self.sim.step_index:
             return  # a command for another step (late duplicate): lockstep ignores it
-        self._advance(command)
+        self._step_command = command
+        self._try_advance()
 
     def _on_mode(self, msg: ModeStatus) -> None:
+        if self.params.lockstep and (not self.sim.placed or msg.step != self.sim.step_index):
+            return
         if msg.mode in (ModeStatus.MODE_CONTACT, ModeStatus.MODE_BREAKAWAY):
             end = from_time_msg(msg.header.stamp) + self.params.end_hold_s
             self._end_s = min(self._end_s, end)
+        self._step_mode_seen = True
+        self._try_advance()
+
+    def _try_advance(self) -> None:
+        command = self._step_command
+        if command is None or not self._step_mode_seen:
+            return
+        self._step_command = None
+        self._step_mode_seen = False
+        self._advance(command)
 
     def _on_wall_tick(self) -> None:
         if self.sim.placed:
