@@ -8,8 +8,9 @@ import json
 from pathlib import Path
 
 import pytest
-from refuel_sac_node.compare import compare
-from refuel_sac_node.train import EPISODE_FIELDS, VALIDATION_FIELDS
+from refuel_sac_training.train import EPISODE_FIELDS, VALIDATION_FIELDS
+
+from experiments.sac.compare import compare
 
 
 def _write(path: Path, fields: tuple[str, ...], rows: list[dict[str, object]]) -> None:

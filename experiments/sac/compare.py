@@ -1,6 +1,6 @@
 """Collect SAC/DDPG runs (``ALGO_seedS`` folders written by ``train.py``) into one comparison.
 
-    python -m refuel_sac_node.compare DIR
+    python -m experiments.sac.compare DIR
 
 Writes ``DIR/comparison.png`` (return and success-rate curves of every run) and
 ``DIR/comparison.json`` (per run: episodes, wall time, episodes to convergence = first episode
@@ -18,8 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from refuel_sac_node.train import episodes_to_convergence, plot_learning_curves, read_csv
+from refuel_sac_training.train import episodes_to_convergence, plot_learning_curves, read_csv
 
 #: Episodes at the end of a run over which its final success rate is taken.
 FINAL_WINDOW = 100
@@ -67,7 +66,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """CLI entry point."""
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) != 1:
-        print("usage: python -m refuel_sac_node.compare DIR", file=sys.stderr)
+        print("usage: python -m experiments.sac.compare DIR", file=sys.stderr)
         return 2
     print(json.dumps(compare(Path(args[0])), indent=2))
     return 0

@@ -3,7 +3,7 @@
 <package format="3">
   <name>refuel_sac_node</name>
   <version>0.1.0</version>
-  <description>Soft Actor-Critic rendezvous: Gymnasium environment, training, shipped policy, guidance tracker, inference node</description>
+  <description>Soft Actor-Critic rendezvous inference: shipped policy (NumPy), guidance tracker, node</description>
   <maintainer email="maintainers@refuel.invalid">refuel maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -23,7 +23,8 @@ setup(
     include_package_data=True,
     install_requires=["setuptools"],
     zip_safe=False,
-    description="Soft Actor-Critic rendezvous: Gymnasium environment, training, shipped policy, guidance tracker, inference node",
+    description="Soft Actor-Critic rendezvous inference: shipped NumPy policy, guidance tracker, "
+    "node",
     license="Apache-2.0",
     entry_points={"console_scripts": ['sac_node = refuel_sac_node.node:main']},
 )

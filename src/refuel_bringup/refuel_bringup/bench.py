@@ -31,7 +31,7 @@ BENCHMARK_MODULES: tuple[str, ...] = (
     "refuel_sim_node.benchmarks",
     "refuel_drogue_node.benchmarks",
     "refuel_ampc_node.benchmarks",
-    "refuel_sac_node.benchmarks",
+    "refuel_sac_training.benchmarks",
 )
 
 

@@ -39,8 +39,8 @@ VELOCITY_DIM = 3
 #: equal states with different last actions apart (environment v4). The previous velocity
 #: gives the relative acceleration (the gust-driven heave), which the vertical loop needs for
 #: damping: the reference law without its heave term reaches the gate in 20 of 40 episodes
-#: instead of 40 of 40 (reset seeds 300,000,300 + j, surrogate drogue), and a policy cloned from it cannot reproduce that term without the
-#: previous velocity (environment v5).
+#: instead of 40 of 40 (reset seeds 300,000,300 + j, surrogate drogue), and a policy cloned
+#: from it cannot reproduce that term without the previous velocity (environment v5).
 OBS_DIM = STATE_DIM + ACTION_DIM + VELOCITY_DIM
 
 

@@ -1,6 +1,7 @@
 """The shipped SAC policy: a small NumPy MLP (no SB3, no torch at inference) and the controller.
 
-File format (written by :func:`export_sb3_actor`): ``NAME.npz`` holds the actor's layers
+File format (written by :meth:`SacPolicy.save`; SB3 models are exported by
+``refuel_sac_training.export``): ``NAME.npz`` holds the actor's layers
 ``w0, b0, w1, b1, ..., mu_w, mu_b`` (weights as (out, in), float64; the first layer reads the
 15-wide observation of :func:`~refuel_sac_node.geometry.policy_input`: the normalised state, the
 previous normalised action and the previous relative velocity) and ``obs_scales`` (9,);
@@ -32,7 +33,7 @@ from refuel_core.records import (
 )
 from refuel_core.tanker import TankerTrack
 
-from refuel_sac_node.config import ENV_VERSION, EnvParams
+from refuel_sac_node.config import EnvParams
 from refuel_sac_node.geometry import ACTION_DIM, OBS_DIM, STATE_DIM, policy_input, relative_state
 from refuel_sac_node.guidance_tracker import GuidanceCommand, GuidanceTracker
 from refuel_sac_node.target_filter import DrogueTargetFilter
@@ -190,44 +191,6 @@ class SacPolicy:
                 f"{p}: unsupported activation {meta.get('activation')}/{meta.get('squash')}"
             )
         return cls(layers, mu, scales, float(meta["obs_clip"]), meta)
-
-
-def export_sb3_actor(model: Any, params: EnvParams, metadata: dict[str, Any]) -> SacPolicy:
-    """Copy an SB3 SAC model's actor (``latent_pi`` Linear/ReLU stack and ``mu``) into a
-    :class:`SacPolicy` with the environment's observation scales."""
-    import torch
-
-    actor = model.policy.actor
-    layers: list[tuple[FloatArray, FloatArray]] = []
-    for module in actor.latent_pi:
-        if isinstance(module, torch.nn.Linear):
-            layers.append(
-                (
-                    module.weight.detach().cpu().double().numpy().copy(),
-                    module.bias.detach().cpu().double().numpy().copy(),
-                )
-            )
-        elif not isinstance(module, torch.nn.ReLU):
-            raise ValueError(f"unsupported actor layer {module!r} (expected Linear/ReLU)")
-    mu = (
-        actor.mu.weight.detach().cpu().double().numpy().copy(),
-        actor.mu.bias.detach().cpu().double().numpy().copy(),
-    )
-    meta = {
-        "env_version": ENV_VERSION,
-        "action_scales": list(params.action.as_tuple()),
-        "decision_rate_hz": params.decision_rate_hz,
-        "tracker_rate_hz": params.tracker_rate_hz,
-        "target_filter_time_constant_s": params.target_filter_time_constant_s,
-    }
-    meta.update(metadata)
-    return SacPolicy(
-        tuple(layers),
-        mu,
-        np.asarray(params.observation.as_tuple(), np.float64),
-        params.observation.clip,
-        meta,
-    )
 
 
 class SacRendezvousController:

@@ -19,11 +19,12 @@ import time
 
 import numpy as np
 from refuel_core.records import AircraftState, DrogueState
-
-from refuel_sac_node.config import EnvParams
 from refuel_sac_node.geometry import OBS_DIM
 from refuel_sac_node.policy import SHIPPED_POLICY_PATH, SacPolicy, SacRendezvousController
-from refuel_sac_node.train import DEFAULT_NET_ARCH
+
+from refuel_sac_node.config import EnvParams
+from refuel_sac_training.env import RendezvousEnv
+from refuel_sac_training.train import DEFAULT_NET_ARCH
 
 #: Seed of the stand-in policy's weights.
 _WEIGHTS_SEED = 7
@@ -91,8 +92,6 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
         "sac_controller_step_p99_ms": float(np.percentile(step, 99) * 1e3),
     }
     if not quick:
-        from refuel_sac_node.env import RendezvousEnv
-
         with RendezvousEnv(params) as env:
             env.reset(seed=0)
             steps, t0 = 0, time.perf_counter()

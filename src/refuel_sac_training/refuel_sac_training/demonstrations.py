@@ -4,7 +4,7 @@ demonstrations early in online training.
 
 Why: trained from scratch under the paper's turbulence (sigma_w = 3 m/s) the agent spends most
 of a 60-minute budget learning to stay in the corridor (rendezvous-v4: 56 % of held-out episodes
-at the gate after 57 minutes). The reference law (:mod:`refuel_sac_node.reference_guidance`)
+at the gate after 57 minutes). The reference law (:mod:`refuel_sac_training.reference_guidance`)
 reaches the gate in most episodes; its flights are demonstrations in the sense of Vecerik et
 al., "Leveraging demonstrations for deep RL on robotics problems with sparse rewards" (2017)
 and Nair et al., "Overcoming exploration in RL with demonstrations" (ICRA 2018): stored in the
@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from refuel_sac_node.env import RendezvousEnv
-from refuel_sac_node.reference_guidance import ReferenceGuidance
+from refuel_sac_training.env import RendezvousEnv
+from refuel_sac_training.reference_guidance import ReferenceGuidance
 
 #: Behaviour-cloning gradient steps on the demonstrations (actor mean vs demonstrated action;
 #: about 10 passes over 100 demonstration episodes at batch 256).

@@ -5,7 +5,7 @@ wind field (Burnham-Hallock wake + seeded Dryden turbulence, :func:`build_wind_f
 by :class:`~refuel_sac_node.guidance_tracker.GuidanceTracker` at ``tracker_rate_hz`` (50 Hz);
 the policy decides at ``decision_rate_hz`` (5 Hz), so one ``step`` is ten tracker/plant ticks.
 The drogue is the full hose (``DrogueModelKind.HOSE``) or the training surrogate
-(``DrogueModelKind.SURROGATE``, see :mod:`refuel_sac_node.drogue_models`).
+(``DrogueModelKind.SURROGATE``, see :mod:`refuel_sac_training.drogue_models`).
 
 Spaces:
 
@@ -44,17 +44,6 @@ from refuel_core.records import AircraftState, DrogueState
 from refuel_core.tanker import TankerTrack
 from refuel_core.wind.field import build_wind_field
 from refuel_core.wind.wake import BurnhamHallockWake
-from refuel_sim_node.aircraft_params import RECEIVER
-from refuel_sim_node.jsbsim_plant import InitialCondition, JSBSimPlant, PlantParams, PlantStatus
-
-from refuel_sac_node.config import EnvParams
-from refuel_sac_node.drogue_models import (
-    DrogueModel,
-    DrogueModelKind,
-    HoseDrogueModel,
-    SurrogateDrogue,
-    turbulence_of,
-)
 from refuel_sac_node.geometry import (
     OBS_DIM,
     STATE_DIM,
@@ -66,8 +55,19 @@ from refuel_sac_node.geometry import (
     relative_state,
 )
 from refuel_sac_node.guidance_tracker import GuidanceCommand, GuidanceTracker
-from refuel_sac_node.reward import RewardTerms, reward_terms
 from refuel_sac_node.target_filter import DrogueTargetFilter
+from refuel_sim_node.aircraft_params import RECEIVER
+from refuel_sim_node.jsbsim_plant import InitialCondition, JSBSimPlant, PlantParams, PlantStatus
+
+from refuel_sac_node.config import EnvParams
+from refuel_sac_training.drogue_models import (
+    DrogueModel,
+    DrogueModelKind,
+    HoseDrogueModel,
+    SurrogateDrogue,
+    turbulence_of,
+)
+from refuel_sac_training.reward import RewardTerms, reward_terms
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -1,10 +1,10 @@
 """Held-out evaluation of a SAC policy file on the full hose-drogue.
 
-    python -m refuel_sac_node.evaluate --seeds 100 --policy PATH --out DIR [--drogue hose]
+    python -m refuel_sac_training.evaluate --seeds 100 --policy PATH --out DIR [--drogue hose]
         [--selection]
 
 Flies ``--seeds`` episodes with reset seeds ``EVALUATION_SEED_BASE + j`` (disjoint from the
-training and validation seeds, see :mod:`refuel_sac_node.train`; with ``--selection`` the
+training and validation seeds, see :mod:`refuel_sac_training.train`; with ``--selection`` the
 model-selection seeds ``SELECTION_SEED_BASE + j`` instead, for choosing among checkpoints
 without touching the held-out set) through the same
 :class:`~refuel_sac_node.policy.SacRendezvousController` the node uses (NumPy policy +
@@ -31,13 +31,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from refuel_core.frames import ned_to_tanker
-
-from refuel_sac_node.config import EnvParams, load_sac_params
-from refuel_sac_node.drogue_models import DrogueModelKind
-from refuel_sac_node.env import RendezvousEnv
 from refuel_sac_node.geometry import Outcome, envelope_check
 from refuel_sac_node.policy import SHIPPED_POLICY_PATH, SacPolicy, SacRendezvousController
-from refuel_sac_node.train import EVALUATION_SEED_BASE, SELECTION_SEED_BASE
+
+from refuel_sac_node.config import EnvParams, load_sac_params
+from refuel_sac_training.drogue_models import DrogueModelKind
+from refuel_sac_training.env import RendezvousEnv
+from refuel_sac_training.train import EVALUATION_SEED_BASE, SELECTION_SEED_BASE
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -271,7 +271,7 @@ def evaluate(
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI entry point; prints the summary."""
     ap = argparse.ArgumentParser(
-        prog="refuel_sac_node.evaluate", description=__doc__.split("\n\n")[0]
+        prog="refuel_sac_training.evaluate", description=__doc__.split("\n\n")[0]
     )
     ap.add_argument("--seeds", type=int, default=100)
     ap.add_argument("--policy", type=Path, default=SHIPPED_POLICY_PATH)

@@ -3,7 +3,7 @@
 Two uses: (1) a feasibility check and yardstick of the environment (what a plain feedback law
 achieves through the same guidance tracker, wake and turbulence), and (2) demonstrations that
 seed the replay buffer and initialise the actor by behaviour cloning
-(:mod:`refuel_sac_node.train`, ``--demonstrations``; Vecerik et al., "Leveraging
+(:mod:`refuel_sac_training.train`, ``--demonstrations``; Vecerik et al., "Leveraging
 demonstrations for deep RL on robotics problems with sparse rewards", 2017; Nair et al.,
 "Overcoming exploration in RL with demonstrations", ICRA 2018).
 
@@ -41,7 +41,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-
 from refuel_sac_node.geometry import ACTION_DIM, STATE_DIM
 
 FloatArray = npt.NDArray[np.float64]

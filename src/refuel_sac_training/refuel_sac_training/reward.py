@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from refuel_sac_node.geometry import Outcome
 
 from refuel_sac_node.config import RewardParams
-from refuel_sac_node.geometry import Outcome
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -1,6 +1,6 @@
 """Training of the rendezvous agent: Stable-Baselines3 SAC (paper §3, §5.2) or DDPG, same budget.
 
-    python -m refuel_sac_node.train sac|ddpg --seed S --episodes N --out DIR [--resume]
+    python -m refuel_sac_training.train sac|ddpg --seed S --episodes N --out DIR [--resume]
 
 Writes into DIR: ``episodes.csv`` (one row per training episode: return, length, outcome,
 success, steps, wall time), ``validation.csv`` (deterministic policy on fixed validation seeds
@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from refuel_sac_node.config import ENV_VERSION, EnvParams, load_sac_params
-from refuel_sac_node.demonstrations import (
+from refuel_sac_training.demonstrations import (
     DEFAULT_ANCHOR_DECAY_STEPS,
     DEFAULT_ANCHOR_FREEZE_STEPS,
     DEFAULT_ANCHOR_WEIGHT,
@@ -51,8 +51,8 @@ from refuel_sac_node.demonstrations import (
     dagger,
     warm_up_critic,
 )
-from refuel_sac_node.drogue_models import DrogueModelKind
-from refuel_sac_node.env import RendezvousEnv
+from refuel_sac_training.drogue_models import DrogueModelKind
+from refuel_sac_training.env import RendezvousEnv
 
 #: Paper Table 1: SAC learning rate and batch size (used for DDPG too: same budget).
 LEARNING_RATE = 3e-4
@@ -663,8 +663,10 @@ def episodes_to_convergence(
 
 
 def parse_args(argv: Sequence[str] | None = None) -> TrainConfig:
-    """CLI of ``python -m refuel_sac_node.train``."""
-    ap = argparse.ArgumentParser(prog="refuel_sac_node.train", description=__doc__.split("\n\n")[0])
+    """CLI of ``python -m refuel_sac_training.train``."""
+    ap = argparse.ArgumentParser(
+        prog="refuel_sac_training.train", description=__doc__.split("\n\n")[0]
+    )
     ap.add_argument("algorithm", choices=[a.value for a in Algorithm])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--episodes", type=int, default=2000)

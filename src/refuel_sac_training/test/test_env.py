@@ -7,9 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from refuel_sac_node.drogue_models import DrogueModelKind
-from refuel_sac_node.env import RendezvousEnv, action_to_command
 from refuel_sac_node.geometry import OBS_DIM
+from refuel_sac_training.drogue_models import DrogueModelKind
+from refuel_sac_training.env import RendezvousEnv, action_to_command
 
 from refuel_sac_node.config import (
     CorridorParams,

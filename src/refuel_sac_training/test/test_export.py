@@ -10,14 +10,10 @@ import numpy as np
 import pytest
 from refuel_core.params import ParameterError
 from refuel_core.records import Controller, ControllerStatus
-from refuel_sac_node.env import RendezvousEnv
 from refuel_sac_node.geometry import OBS_DIM
-from refuel_sac_node.policy import (
-    PolicyStatus,
-    SacPolicy,
-    SacRendezvousController,
-    export_sb3_actor,
-)
+from refuel_sac_node.policy import PolicyStatus, SacPolicy, SacRendezvousController
+from refuel_sac_training.env import RendezvousEnv
+from refuel_sac_training.export import export_sb3_actor
 
 from refuel_sac_node.config import EnvParams
 

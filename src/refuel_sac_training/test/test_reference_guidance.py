@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from refuel_sac_node.env import RendezvousEnv
-from refuel_sac_node.reference_guidance import ReferenceGuidance, ReferenceGuidanceGains
+from refuel_sac_training.env import RendezvousEnv
+from refuel_sac_training.reference_guidance import ReferenceGuidance, ReferenceGuidanceGains
 
 #: Training-range seeds (never validation or evaluation seeds) on which the law is flown.
 SEEDS = (10_000, 10_001, 10_002)

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 from refuel_sac_node.geometry import Outcome
-from refuel_sac_node.reward import reward_terms, shaping_potential
+from refuel_sac_training.reward import reward_terms, shaping_potential
 
 from refuel_sac_node.config import RewardParams
 

@@ -9,16 +9,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from refuel_sac_node.demonstrations import (
+from refuel_sac_training.demonstrations import (
     DemonstrationAnchor,
     behaviour_clone,
     collect_demonstrations,
     dagger,
     warm_up_critic,
 )
-from refuel_sac_node.env import RendezvousEnv
-from refuel_sac_node.evaluate import wilson_interval
-from refuel_sac_node.train import (
+from refuel_sac_training.env import RendezvousEnv
+from refuel_sac_training.evaluate import wilson_interval
+from refuel_sac_training.train import (
     EPISODE_SEED_STRIDE,
     EVALUATION_SEED_BASE,
     MAX_TRAINING_SEED,
@@ -131,7 +131,7 @@ def test_demonstrations_fill_the_buffer_and_the_clone_imitates_them(
     brings the actor's deterministic action close to the demonstrated one (it starts far), and
     the critic warm-up leaves the actor untouched."""
     import torch
-    from refuel_sac_node.train import _build_model
+    from refuel_sac_training.train import _build_model
 
     config = TrainConfig(algorithm, 2, 1, tmp_path, net_arch=(32, 32), learning_starts=0)
     with RendezvousEnv() as env:
@@ -168,8 +168,8 @@ def test_dagger_labels_the_clones_own_states_with_the_law(tmp_path: Path) -> Non
     replaying the executed actions in a second environment with a second law), the aggregate
     keeps the demonstrations in front, and the re-fit moves the actor."""
     import torch
-    from refuel_sac_node.reference_guidance import ReferenceGuidance
-    from refuel_sac_node.train import _build_model
+    from refuel_sac_training.reference_guidance import ReferenceGuidance
+    from refuel_sac_training.train import _build_model
 
     config = TrainConfig(Algorithm.SAC, 3, 1, tmp_path, net_arch=(32, 32), learning_starts=0)
     with RendezvousEnv() as env, RendezvousEnv() as replay:
@@ -206,7 +206,7 @@ def test_demonstration_anchor_freezes_then_pulls_towards_the_demonstrations(
     anchor's BC term (its weight here dwarfs the critic's pull) reduces the imitation error, and
     the weight decays linearly to zero."""
     import torch
-    from refuel_sac_node.train import _build_model
+    from refuel_sac_training.train import _build_model
 
     config = TrainConfig(Algorithm.SAC, 4, 1, tmp_path, net_arch=(32, 32), learning_starts=0)
     with RendezvousEnv() as env:
