@@ -48,6 +48,14 @@ class ActuatorCommand:
         )
 
 
+#: Throttle of the neutral command: the middle of the 0..1 range [-].
+NEUTRAL_THROTTLE = 0.5
+#: The command held before a controller has produced a finite one (its first tick, a bad input):
+#: neutral surfaces [rad] and mid throttle, since the trim is unknown before a valid state. The
+#: nodes' ControllerHost, the in-process runner and the baselines all start from this one value.
+NEUTRAL_COMMAND = ActuatorCommand(0.0, 0.0, 0.0, NEUTRAL_THROTTLE)
+
+
 @dataclass(frozen=True)
 class AircraftState:
     """Receiver state at one instant (truth or navigation estimate).

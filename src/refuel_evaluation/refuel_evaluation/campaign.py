@@ -17,10 +17,14 @@ from pathlib import Path
 from typing import TypeVar
 
 import numpy as np
+from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
 from refuel_core.scenario import MissionPhase, ScenarioParams
+from refuel_core.statistics import wilson_interval
 from refuel_core.threads import limit_math_threads
+from refuel_mission.inprocess import run_mission
+from refuel_mission.registry import RENDEZVOUS_NAME, make_controller
 
-from refuel_evaluation.metrics import DockingMetrics, compute_metrics, wilson_interval
+from refuel_evaluation.metrics import DockingMetrics, compute_metrics
 
 J = TypeVar("J")
 R = TypeVar("R")
@@ -36,10 +40,12 @@ class RunResult:
 
 
 def run_one(scenario: ScenarioParams, controller_name: str, seed: int) -> RunResult:
-    """Fly ``scenario`` with ``seed`` and the named controller (in this process)."""
-    from refuel_mission.registry import RENDEZVOUS_NAME, make_controller
-    from refuel_mission.inprocess import run_mission
+    """Fly ``scenario`` with ``seed`` and the controller ``controller_name`` (in this process).
 
+    ``controller_name`` is anything :func:`refuel_mission.registry.make_controller` takes (a
+    built-in, an entry-point name, ``package.module:callable``): the worker builds the controller
+    itself from that string, so a plug-in never has to be pickled.
+    """
     seeded = scenario.with_seed(seed)
     rendezvous = (
         make_controller(RENDEZVOUS_NAME, seeded) if seeded.phase is MissionPhase.FULL else None
@@ -206,7 +212,6 @@ def plot_campaign(results_by_controller: Mapping[str, Sequence[RunResult]], path
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
 
     fig, ax = plt.subplots(figsize=(7, 5))
     for name, results in results_by_controller.items():

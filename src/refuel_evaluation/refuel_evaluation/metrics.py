@@ -52,6 +52,8 @@ from refuel_core.constants import (
     SURFACE_RATE_LIMIT_RADPS,
 )
 from refuel_core.frames import enu_to_ned, ned_to_tanker
+# Re-exported: the one Wilson interval lives in refuel_core.statistics.
+from refuel_core.statistics import wilson_interval
 from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
 
 FloatArray = npt.NDArray[np.float64]
@@ -316,17 +318,6 @@ def format_metrics(metrics: DockingMetrics) -> str:
         f"duration:             {m.duration_s:.2f} s",
     ]
     return "\n".join(lines)
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """Wilson score interval (95 % by default) of a success rate."""
-    if n <= 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 __all__: Sequence[str] = (

@@ -1,53 +1,278 @@
-"""Docking controllers by name, built from the same YAML their nodes read.
+"""The one controller registry: every controller, in the graph and in process, is built here.
 
-``make_controller("pid")`` gives exactly the controller ``baseline_node`` runs with its
-``config/baseline_node.yaml`` (tuned gains included), so in-process campaigns and graph runs fly
-the same law.
+``make_controller(name, scenario)`` takes
+
+- a built-in name: ``ampc``, ``pid``, ``fuzzy_pid``, ``ndi`` (docking) or ``sac`` (rendezvous),
+  built from the same YAML their nodes read (``config/<node>.yaml``, tuned gains included), so
+  in-process campaigns and graph runs fly the same law;
+- the name of an entry point in the group ``refuel.controllers`` (:data:`ENTRY_POINT_GROUP`) of
+  an installed distribution: the entry point loads a callable ``f(scenario) -> Controller``;
+- ``package.module:callable`` (:data:`SPEC_SEPARATOR`): the callable is imported and called the
+  same way, with no installation step.
+
+Names of plug-in controllers. A controller's ``name`` attribute is its identity on the graph: it
+publishes ``/<name>/actuator_cmd`` with ``source = name``, the mode switch listens there, and
+reports and traces use it. A plug-in keeps its own ``name``; it must be one ROS topic token
+(letters, digits, ``_``, not starting with a digit) and must not be a built-in or reserved name
+(:data:`RESERVED_NAMES`: ``receiver`` would publish straight onto the plant's command topic).
+:func:`controller_source` gives the name a spec publishes as. An entry point's name and its
+controller's ``name`` need not agree, although using one name for both is least surprising.
+
+Every failure is a :class:`ControllerError` (a ``ValueError``) whose message names the spec at
+fault and, for an unknown name, lists :func:`available_controllers`.
 """
 
 from __future__ import annotations
 
+import importlib
+import warnings
+from collections.abc import Callable
+from importlib.metadata import EntryPoint, entry_points
+
+from refuel_ampc_node.node import build_ampc_controller
+from refuel_baseline_node.config import BaselineNodeParams, build_controller
+from refuel_baseline_node.config import NODE_NAME as BASELINE_NODE
 from refuel_core.config_files import node_config_file
 from refuel_core.params import load_params
 from refuel_core.records import Controller
 from refuel_core.scenario import ScenarioParams
+from refuel_graph.names import InvalidNameError, validate_node_name
+from refuel_sac_node.config import NODE_NAME as SAC_NODE
+from refuel_sac_node.node import SacNodeParams, load_policy
+from refuel_sac_node.policy import SacRendezvousController
 
+#: A controller factory: the scenario of the run in, a fresh controller out.
+ControllerFactory = Callable[[ScenarioParams], Controller]
+
+#: Baselines hosted by baseline_node.
 BASELINE_NAMES = ("pid", "fuzzy_pid", "ndi")
-CONTROLLER_NAMES = ("ampc", *BASELINE_NAMES)
+#: The AMPC, hosted by ampc_node.
+AMPC_NAME = "ampc"
+#: Built-in docking controllers.
+CONTROLLER_NAMES = (AMPC_NAME, *BASELINE_NAMES)
 #: The rendezvous controller of FULL missions.
 RENDEZVOUS_NAME = "sac"
+#: Every built-in controller name.
+BUILTIN_NAMES = (*CONTROLLER_NAMES, RENDEZVOUS_NAME)
+#: Entry-point group of plug-in controllers (``[project.entry-points."refuel.controllers"]``).
+ENTRY_POINT_GROUP = "refuel.controllers"
+#: Separates the module from the callable in a ``package.module:callable`` spec.
+SPEC_SEPARATOR = ":"
+#: Names a plug-in controller may not take: the built-ins (their topics are taken) and the
+#: first tokens of the graph's other topics (``/receiver/actuator_cmd`` is the plant's input).
+RESERVED_NAMES = (*BUILTIN_NAMES, "baseline", "receiver", "tanker", "drogue", "guidance", "refuel")
 
 
-def make_controller(name: str, scenario: ScenarioParams) -> Controller:
-    """A fresh docking controller ``name`` (one of :data:`CONTROLLER_NAMES`) for ``scenario``."""
-    if name in BASELINE_NAMES:
-        from refuel_baseline_node.node import BaselineNodeParams, build_controller
+class ControllerError(ValueError):
+    """A controller name or spec that cannot be built; the message names it."""
 
+
+def _ampc(scenario: ScenarioParams) -> Controller:
+    return build_ampc_controller(node_config_file("refuel_ampc_node", "ampc_node"), scenario)
+
+
+def _baseline(name: str) -> ControllerFactory:
+    def factory(_scenario: ScenarioParams) -> Controller:
         params = load_params(
             BaselineNodeParams,
-            "baseline_node",
-            params_file=node_config_file("refuel_baseline_node", "baseline_node"),
+            BASELINE_NODE,
+            params_file=node_config_file("refuel_baseline_node", BASELINE_NODE),
             overrides=[f"controller:={name}"],
         )
         return build_controller(params)
-    if name == "ampc":
-        from refuel_ampc_node.node import build_ampc_controller
 
-        return build_ampc_controller(node_config_file("refuel_ampc_node", "ampc_node"), scenario)
-    if name == RENDEZVOUS_NAME:
-        from refuel_sac_node.node import SacNodeParams, load_policy
-        from refuel_sac_node.policy import SacRendezvousController
+    return factory
 
-        from refuel_sac_node.config import NODE_NAME as SAC_NODE
 
-        sac_params = load_params(
-            SacNodeParams,
-            SAC_NODE,
-            params_file=node_config_file("refuel_sac_node", SAC_NODE),
-            overrides=[f"tanker_track_rad:={scenario.tanker_track_rad}"],
+def _sac(scenario: ScenarioParams) -> Controller:
+    params = load_params(
+        SacNodeParams,
+        SAC_NODE,
+        params_file=node_config_file("refuel_sac_node", SAC_NODE),
+        overrides=[f"tanker_track_rad:={scenario.tanker_track_rad}"],
+    )
+    return SacRendezvousController(load_policy(params.policy_path), params, scenario.tanker())
+
+
+#: Built-in factories by name.
+BUILTINS: dict[str, ControllerFactory] = {
+    AMPC_NAME: _ampc,
+    **{name: _baseline(name) for name in BASELINE_NAMES},
+    RENDEZVOUS_NAME: _sac,
+}
+
+
+def is_spec(name: str) -> bool:
+    """True when ``name`` is a ``package.module:callable`` spec rather than a registered name."""
+    return SPEC_SEPARATOR in name
+
+
+def is_builtin(name: str) -> bool:
+    """True for the built-in controllers (hosted by their own nodes in the graph)."""
+    return name in BUILTINS
+
+
+def _plugin_entry_points() -> dict[str, EntryPoint]:
+    """Installed entry points of :data:`ENTRY_POINT_GROUP` by name; one shadowing a built-in
+    is skipped with a warning (the built-in wins)."""
+    found: dict[str, EntryPoint] = {}
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name in BUILTINS:
+            warnings.warn(
+                f"entry point {ep.name!r} ({ep.value}) in {ENTRY_POINT_GROUP} shadows a built-in "
+                "controller and is ignored",
+                stacklevel=2,
+            )
+            continue
+        found.setdefault(ep.name, ep)
+    return found
+
+
+def available_controllers() -> tuple[str, ...]:
+    """Every controller name :func:`make_controller` takes: the built-ins, then the installed
+    plug-ins (entry points) in alphabetical order. ``module:callable`` specs come on top."""
+    return (*BUILTIN_NAMES, *sorted(_plugin_entry_points()))
+
+
+def _unknown(name: str) -> ControllerError:
+    names = ", ".join(available_controllers())
+    return ControllerError(
+        f"unknown controller {name!r}; choose one of {names}, or give package.module:callable"
+    )
+
+
+def _import_spec(spec: str) -> object:
+    module_name, _, attr = spec.partition(SPEC_SEPARATOR)
+    if not module_name or not attr:
+        raise ControllerError(f"controller {spec!r}: expected package.module:callable")
+    try:
+        target: object = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ControllerError(f"controller {spec!r}: cannot import {module_name!r}: {exc}") from exc
+    for part in attr.split("."):
+        try:
+            target = getattr(target, part)
+        except AttributeError:
+            raise ControllerError(
+                f"controller {spec!r}: module {module_name!r} has no attribute {attr!r}"
+            ) from None
+    return target
+
+
+def _load_entry_point(ep: EntryPoint) -> object:
+    try:
+        return ep.load()
+    except Exception as exc:  # any failure of third-party import code names the entry point
+        raise ControllerError(
+            f"controller {ep.name!r}: entry point {ep.value!r} of {ENTRY_POINT_GROUP} does not "
+            f"load: {type(exc).__name__}: {exc}"
+        ) from exc
+
+
+def resolve_factory(name: str) -> ControllerFactory:
+    """The factory of ``name`` (built-in, entry point or ``module:callable``), without calling
+    it: checks that it exists, imports and is callable.
+
+    Raises:
+        ControllerError: unknown name (listing the available ones), a spec that does not import,
+            a target that is not callable.
+    """
+    if not isinstance(name, str) or not name.strip():
+        raise _unknown(str(name))
+    name = name.strip()
+    if name in BUILTINS:
+        return BUILTINS[name]
+    if is_spec(name):
+        target = _import_spec(name)
+    else:
+        ep = _plugin_entry_points().get(name)
+        if ep is None:
+            raise _unknown(name)
+        target = _load_entry_point(ep)
+    if not callable(target):
+        raise ControllerError(
+            f"controller {name!r}: {type(target).__name__} object is not callable (expected "
+            "f(scenario) -> Controller)"
         )
-        return SacRendezvousController(
-            load_policy(sac_params.policy_path), sac_params, scenario.tanker()
+    factory: ControllerFactory = target
+    return factory
+
+
+def check_controller_name(controller_name: object, spec: str) -> str:
+    """``controller_name`` if it is a valid name for the plug-in ``spec``: one topic token, not
+    reserved (:data:`RESERVED_NAMES`); else :class:`ControllerError`."""
+    if not isinstance(controller_name, str):
+        raise ControllerError(
+            f"controller {spec!r}: its name must be a string, got {type(controller_name).__name__}"
         )
-    names = ", ".join((*CONTROLLER_NAMES, RENDEZVOUS_NAME))
-    raise ValueError(f"unknown controller {name!r}; choose one of {names}")
+    try:
+        validate_node_name(controller_name)
+    except InvalidNameError:
+        raise ControllerError(
+            f"controller {spec!r}: name {controller_name!r} is not a topic token (letters, "
+            "digits and '_', not starting with a digit); it becomes /<name>/actuator_cmd"
+        ) from None
+    if controller_name in RESERVED_NAMES:
+        raise ControllerError(
+            f"controller {spec!r}: name {controller_name!r} is reserved "
+            f"({', '.join(RESERVED_NAMES)})"
+        )
+    return controller_name
+
+
+def make_controller(name: str, scenario: ScenarioParams) -> Controller:
+    """A fresh controller ``name`` for ``scenario`` (see the module docstring for the names).
+
+    Raises:
+        ControllerError: ``name`` cannot be resolved (:func:`resolve_factory`), its factory
+            raised, or it returned something that is not a
+            :class:`~refuel_core.records.Controller` with a valid name.
+    """
+    factory = resolve_factory(name)
+    key = name.strip()
+    if key in BUILTINS:
+        return factory(scenario)
+    try:
+        controller = factory(scenario)
+    except ControllerError:
+        raise
+    except Exception as exc:  # a plug-in's own failure, reported with the plug-in's name
+        raise ControllerError(
+            f"controller {key!r}: building it raised {type(exc).__name__}: {exc}"
+        ) from exc
+    if not isinstance(controller, Controller):
+        raise ControllerError(
+            f"controller {key!r}: returned a {type(controller).__name__}, not a Controller "
+            "(needs a name, reset(receiver, drogue) and step(receiver, drogue) -> ControlOutput)"
+        )
+    check_controller_name(controller.name, key)
+    return controller
+
+
+def controller_source(name: str, scenario: ScenarioParams) -> str:
+    """The name ``name`` flies under on the graph (its ``/<source>/actuator_cmd`` topic): the
+    built-in name itself, or a plug-in's ``name`` attribute (the plug-in is built once to read
+    and validate it; raises :class:`ControllerError` like :func:`make_controller`)."""
+    key = name.strip()
+    if key in BUILTINS:
+        return key
+    return make_controller(key, scenario).name
+
+
+__all__ = [
+    "BASELINE_NAMES",
+    "BUILTIN_NAMES",
+    "CONTROLLER_NAMES",
+    "ENTRY_POINT_GROUP",
+    "RENDEZVOUS_NAME",
+    "RESERVED_NAMES",
+    "ControllerError",
+    "ControllerFactory",
+    "available_controllers",
+    "check_controller_name",
+    "controller_source",
+    "is_builtin",
+    "is_spec",
+    "make_controller",
+    "resolve_factory",
+]
