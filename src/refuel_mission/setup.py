@@ -21,5 +21,10 @@ setup(
     zip_safe=False,
     description="Mode switch (the runtime-assurance monitor), mission plan, controller registry and the in-process runner",
     license="Apache-2.0",
-    entry_points={"console_scripts": ['mode_switch_node = refuel_mission.mode_switch_node:main']},
+    entry_points={
+        "console_scripts": [
+            "mode_switch_node = refuel_mission.mode_switch_node:main",
+            "controller_node = refuel_mission.controller_node:main",
+        ]
+    },
 )

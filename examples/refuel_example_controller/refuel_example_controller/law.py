@@ -6,7 +6,8 @@ ned_to_tanker`), e = probe tip - drogue [m], de = receiver velocity - drogue vel
     X:  closure_ref = clip(-k_x e_x, 0, v_max)          throttle = t_0 + k_t (closure_ref + de_x)
     Z:  theta_ref = theta_0 - clip(k_z e_z + k_dz de_z)  elevator = d_e0 - k_th (theta_ref - theta)
                                                                           + k_q q
-    Y:  phi_ref = clip(k_y e_y + k_dy de_y)              aileron = d_a0 - k_ph (phi_ref - phi) + k_p p
+    Y:  phi_ref = clip(k_y e_y + k_dy de_y)              aileron = d_a0 - k_ph (phi_ref - phi)
+                                                                          + k_p p
     yaw: rudder = d_r0 + k_r (r - g/V sin(phi) cos(theta))        (yaw damper about a coordinated
                                                                     turn)
 

@@ -17,9 +17,9 @@ from refuel_core.records import (
 )
 from refuel_core.scenario import ScenarioParams
 from refuel_core.scenarios import load_scenario
+from refuel_example_controller.law import CONTROLLER_NAME, ProportionalDockingController
 from refuel_mission.inprocess import run_docking
 from refuel_mission.registry import available_controllers, make_controller
-from refuel_example_controller.law import CONTROLLER_NAME, ProportionalDockingController
 
 #: A short run [s]: long enough for the law to act, short for CI.
 TIME_LIMIT_S = 4.0

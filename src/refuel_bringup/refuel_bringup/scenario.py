@@ -19,11 +19,12 @@ from refuel_core.params import ParameterError
 from refuel_core.scenario import SCENARIO_SECTION, MissionPhase, ScenarioParams, load_scenario_file
 from refuel_drogue_node.node import MEASURED_TOPIC
 from refuel_mission.plan import plan_mission
+from refuel_mission.registry import AMPC_NAME, BASELINE_NAMES, ControllerError, resolve_factory
 
 from refuel_bringup.orchestration.launch_file import LaunchDescription, LaunchError, NodeSpec
 
-#: Baseline controllers hosted by baseline_node; anything else names its own package's node.
-BASELINES = ("pid", "fuzzy_pid", "ndi")
+#: Node of the controllers that are neither the AMPC nor a baseline (plug-ins).
+GENERIC_CONTROLLER_NODE = "controller_node"
 #: The truth the controllers subscribe to (remapped onto drogue_node's MEASURED_TOPIC).
 DROGUE_STATE_TOPIC = "/drogue/state"
 
@@ -37,9 +38,11 @@ def drogue_remaps(scenario: ScenarioParams) -> tuple[tuple[str, str], ...]:
 
 
 def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
-    """The node that flies the docking phase."""
+    """The node that flies the docking phase: the built-ins their own nodes (baseline_node,
+    ampc_node), any other registry name or ``package.module:callable`` the generic
+    :mod:`refuel_mission.controller_node` (checked here to import, not built)."""
     name = scenario.docking_controller
-    if name in BASELINES:
+    if name in BASELINE_NAMES:
         return NodeSpec(
             name="baseline_node",
             module="refuel_baseline_node.node",
@@ -48,7 +51,7 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
             remaps=drogue_remaps(scenario),
             required=True,
         )
-    if name == "ampc":
+    if name == AMPC_NAME:
         return NodeSpec(
             name="ampc_node",
             module="refuel_ampc_node.node",
@@ -57,7 +60,17 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
             remaps=drogue_remaps(scenario),
             required=True,
         )
-    raise LaunchError(f"scenario {scenario_file}: unknown docking_controller {name!r}")
+    try:
+        resolve_factory(name)
+    except ControllerError as exc:
+        raise LaunchError(f"scenario {scenario_file}: docking_controller: {exc}") from None
+    return NodeSpec(
+        name=GENERIC_CONTROLLER_NODE,
+        module="refuel_mission.controller_node",
+        parameters=(("controller", name), ("scenario_file", str(scenario_file))),
+        remaps=drogue_remaps(scenario),
+        required=True,
+    )
 
 
 def rendezvous_nodes(scenario: ScenarioParams) -> tuple[NodeSpec, ...]:

@@ -52,8 +52,7 @@ from refuel_core.constants import (
     SURFACE_RATE_LIMIT_RADPS,
 )
 from refuel_core.frames import enu_to_ned, ned_to_tanker
-# Re-exported: the one Wilson interval lives in refuel_core.statistics.
-from refuel_core.statistics import wilson_interval
+from refuel_core.statistics import wilson_interval  # re-exported: the one implementation
 from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
 
 FloatArray = npt.NDArray[np.float64]
@@ -237,7 +236,6 @@ def compute_metrics(
 def trace_from_bag(path: str | Path, tanker_track_rad: float = 0.0) -> RunTrace:
     """Read a mission bag into a :class:`RunTrace` (BagError for unreadable bags)."""
     from refuel_msgs_py.gen.refuel_msgs import DockingEvent
-
     from refuel_recording.bag_reader import open_bag
 
     receiver: dict[int, tuple[float, FloatArray, float]] = {}

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 from refuel_core.constants import CAPTURE_RADIUS_M, RAD_TO_DEG, SURFACE_LIMIT_RAD
-
 from refuel_core.trace import RunTrace
+
 from refuel_evaluation.metrics import DockingMetrics
 
 

@@ -30,16 +30,17 @@ from collections.abc import Callable
 from importlib.metadata import EntryPoint, entry_points
 
 from refuel_ampc_node.node import build_ampc_controller
-from refuel_baseline_node.config import BaselineNodeParams, build_controller
-from refuel_baseline_node.config import NODE_NAME as BASELINE_NODE
 from refuel_core.config_files import node_config_file
 from refuel_core.params import load_params
 from refuel_core.records import Controller
 from refuel_core.scenario import ScenarioParams
 from refuel_graph.names import InvalidNameError, validate_node_name
-from refuel_sac_node.config import NODE_NAME as SAC_NODE
 from refuel_sac_node.node import SacNodeParams, load_policy
 from refuel_sac_node.policy import SacRendezvousController
+
+from refuel_baseline_node.config import NODE_NAME as BASELINE_NODE
+from refuel_baseline_node.config import BaselineNodeParams, build_controller
+from refuel_sac_node.config import NODE_NAME as SAC_NODE
 
 #: A controller factory: the scenario of the run in, a fresh controller out.
 ControllerFactory = Callable[[ScenarioParams], Controller]
