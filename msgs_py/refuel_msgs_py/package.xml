@@ -7,10 +7,11 @@
   <maintainer email="maintainers@refuel.invalid">refuel maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>python3-cyclonedds</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-cyclonedds-pip</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>refuel_core</exec_depend>
   <exec_depend>refuel_msgs</exec_depend>
-
   <test_depend>python3-pytest</test_depend>
 
   <export>

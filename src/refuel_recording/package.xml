@@ -7,16 +7,12 @@
   <maintainer email="maintainers@refuel.invalid">refuel maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>refuel_core</exec_depend>
+  <exec_depend>refuel_msgs_py</exec_depend>
   <exec_depend>refuel_graph</exec_depend>
-  <exec_depend>refuel_sim_node</exec_depend>
-  <exec_depend>refuel_drogue_node</exec_depend>
-  <exec_depend>refuel_sac_node</exec_depend>
-  <exec_depend>refuel_ampc_node</exec_depend>
-  <exec_depend>refuel_baseline_node</exec_depend>
-  <exec_depend>refuel_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -9,7 +9,7 @@ Adding a subcommand (e.g. ``refuel mission``) takes a module and one line here::
         parser.add_argument("scenario")
 
     def run(args: argparse.Namespace) -> int:
-        ...            # raise CliError("message") for a user-facing failure
+        ...            # raise refuel_bringup.cli_errors.CliError("message") on a user error
         return 0
 
     # and in COMMAND_MODULES below:
@@ -34,12 +34,20 @@ import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-#: Exit status of a failure reported to the user.
-EXIT_FAILURE = 1
-#: Exit status of a usage or configuration error (argparse and refuel_core.params use 2 too).
-EXIT_USAGE = 2
-#: Exit status after Ctrl-C (128 + SIGINT, the shell convention).
-EXIT_INTERRUPTED = 130
+from refuel_bringup.cli_errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, CliError
+
+__all__ = [
+    "EXIT_FAILURE",
+    "EXIT_INTERRUPTED",
+    "EXIT_USAGE",
+    "CliError",
+    "Command",
+    "command_names",
+    "load_command",
+    "main",
+    "register",
+]
+
 #: Environment variable that makes internal errors print their traceback.
 DEBUG_ENV = "REFUEL_DEBUG"
 
@@ -58,14 +66,6 @@ COMMAND_MODULES: dict[str, tuple[str, str]] = {
     "montecarlo": ("refuel_bringup.commands.montecarlo", "seeded docking campaigns (pool or Ray)"),
     "train": ("refuel_bringup.commands.train", "train the SAC (or DDPG) rendezvous agent"),
 }
-
-
-class CliError(Exception):
-    """A user-facing failure: printed as one line, exits with ``exit_code``."""
-
-    def __init__(self, message: str, exit_code: int = EXIT_FAILURE) -> None:
-        super().__init__(message)
-        self.exit_code = exit_code
 
 
 @dataclass(frozen=True)
@@ -195,8 +195,8 @@ def _report_unexpected(prog: str, exc: Exception, debug: bool) -> int:
 
 
 if __name__ == "__main__":
-    # Under ``python -m refuel_bringup.cli`` this file is ``__main__``; the subcommand modules
-    # import ``refuel_bringup.cli``, so run that module's main (one CliError class, one registry).
+    # Under ``python -m refuel_bringup.cli`` this file is ``__main__``; plug-ins register their
+    # subcommands in ``refuel_bringup.cli``, so run that module's main (one registry).
     from refuel_bringup.cli import main as _main
 
     sys.exit(_main())

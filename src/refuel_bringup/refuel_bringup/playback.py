@@ -23,7 +23,7 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from types import FrameType
 
-from refuel_bringup.cli import EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import EXIT_USAGE, CliError
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
@@ -103,9 +103,9 @@ def _wait_for_subscribers(node: object, publishers: Mapping[str, object], timeou
 def play_main(args: argparse.Namespace) -> int:
     """Run ``refuel bag play`` with parsed arguments (see :mod:`refuel_bringup.commands.bag`)."""
     import refuel_msgs_py as msgs
+    from refuel_recording.topic_selection import from_bag_qos
 
     from refuel_recording import BagError, open_bag
-    from refuel_recording.topic_selection import from_bag_qos
 
     if not (math.isfinite(args.rate) and args.rate > 0):
         raise CliError("--rate must be > 0", EXIT_USAGE)

@@ -26,7 +26,7 @@ import time
 import weakref
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 from cyclonedds._clayer import ddspy_take, ddspy_write, ddspy_write_ts
 from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState
@@ -56,9 +56,16 @@ from refuel_graph.names import fully_qualified_node_name, validate_node_name
 if TYPE_CHECKING:
     import logging
 
-    from refuel_graph.executor import Executor
-
 T = TypeVar("T")
+
+
+class NodeHost(Protocol):
+    """What a node needs of the executors spinning it (:class:`refuel_graph.executor.Executor`
+    is one); a protocol, so this module does not import the executor that imports it."""
+
+    def wake(self) -> None: ...
+
+    def remove_node(self, node: Node) -> None: ...
 
 #: Name of the parameter that switches a node to /clock time (ROS 2 convention).
 USE_SIM_TIME = "use_sim_time"
@@ -450,7 +457,7 @@ class Node:
         self._subscriptions: list[Subscription] = []
         self._timers: list[Timer] = []
         self._shutdown_callbacks: list[Callable[[], None]] = []
-        self._executors: weakref.WeakSet[Executor] = weakref.WeakSet()
+        self._executors: weakref.WeakSet[NodeHost] = weakref.WeakSet()
         self.version = 0
         self.parameters: Any = None
         self._owns_context = context is None

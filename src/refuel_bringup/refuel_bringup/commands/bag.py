@@ -8,7 +8,7 @@ import json
 import sys
 from typing import Any
 
-from refuel_bringup.cli import EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import EXIT_USAGE, CliError
 
 #: Bytes per mebibyte (IEC 80000-13), for human-readable sizes.
 BYTES_PER_MIB = 1024 * 1024
@@ -158,8 +158,9 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _repair(args: argparse.Namespace) -> int:
-    from refuel_recording import BagError
     from refuel_recording.repair import repair_bag
+
+    from refuel_recording import BagError
 
     try:
         result = repair_bag(args.bag, output=args.output)

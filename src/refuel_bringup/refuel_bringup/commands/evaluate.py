@@ -11,7 +11,7 @@ import json
 import math
 from pathlib import Path
 
-from refuel_bringup.cli import EXIT_FAILURE, CliError
+from refuel_bringup.cli_errors import EXIT_FAILURE, CliError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

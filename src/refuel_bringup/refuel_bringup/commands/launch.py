@@ -7,7 +7,7 @@ import dataclasses
 import math
 import shlex
 
-from refuel_bringup.cli import EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import EXIT_USAGE, CliError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,13 +28,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from refuel_bringup.orchestration import LaunchError, ProcessManager, load
+    from refuel_bringup.scenario import launch_description_from
 
     for label, value in (("--duration-s", args.duration_s), ("--ready-timeout-s",
                                                              args.ready_timeout_s)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise CliError(f"{label} must be > 0", EXIT_USAGE)
     try:
-        description = load(args.file)
+        description = load(args.file, resolvers=(launch_description_from,))
         if args.ready_timeout_s is not None:
             description = dataclasses.replace(description, ready_timeout_s=args.ready_timeout_s)
     except LaunchError as exc:

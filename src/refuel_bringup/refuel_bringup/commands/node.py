@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from refuel_bringup.cli import EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import EXIT_USAGE, CliError
 from refuel_bringup.commands.graph_tools import cli_node, settled_graph
 
 #: Default discovery window [s].

@@ -16,7 +16,7 @@ import threading
 import time
 from collections import deque
 
-from refuel_bringup.cli import EXIT_FAILURE, EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import EXIT_FAILURE, EXIT_USAGE, CliError
 from refuel_bringup.commands.graph_tools import (
     cli_node,
     format_message,

@@ -26,20 +26,21 @@ a scenario name the embedded scenario of that name. Relative paths inside a laun
 resolved against the launch file's folder. Errors raise :class:`LaunchError`
 naming the file and the field (``nodes[1].module``).
 
-A file without ``launch:`` is offered to the modules in :data:`RESOLVER_MODULES` (the scenario
-module will turn a scenario YAML into a :class:`LaunchDescription`): each may define
-``launch_description_from(path: Path, doc: dict) -> LaunchDescription | None``.
+A file without ``launch:`` is offered to the ``resolvers`` the caller passes to :func:`load`
+(``refuel launch`` passes :func:`refuel_bringup.scenario.launch_description_from`, which turns a
+scenario YAML into a :class:`LaunchDescription`): each is a :data:`Resolver`,
+``(path: Path, doc: Any) -> LaunchDescription | None``. The resolvers are passed in, not looked
+up here, because the scenario module builds on this one.
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 import math
 import os
 import shutil
 import sys
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -57,8 +58,6 @@ DEFAULT_STOP_TIMEOUT_S = 5.0
 LAUNCH_SUFFIX = "_launch.yaml"
 #: A ``params_file`` naming a package's shipped configuration: ``package://<package>/<file>``.
 PACKAGE_URL_PREFIX = "package://"
-#: Modules that may turn a non-launch YAML (a scenario) into a launch description.
-RESOLVER_MODULES: tuple[str, ...] = ("refuel_bringup.scenario",)
 
 _NODE_KEYS = frozenset(
     {
@@ -148,6 +147,11 @@ class LaunchDescription:
         ):
             if not (math.isfinite(value) and value > 0):
                 raise LaunchError(f"{self.source or self.name}: {label} must be > 0, got {value}")
+
+
+#: Turns a YAML file that is not a launch file (a scenario) into a launch description, or
+#: answers None when the document is not its kind.
+Resolver = Callable[[Path, Any], LaunchDescription | None]
 
 
 def _yaml_scalar(value: Any) -> str:
@@ -364,9 +368,9 @@ def resolve(name_or_path: str | Path) -> Path:
     )
 
 
-def load(path: str | Path) -> LaunchDescription:
-    """Read a launch (or, through :data:`RESOLVER_MODULES`, scenario) YAML file, given by path
-    or by name (see :func:`resolve`)."""
+def load(path: str | Path, resolvers: Sequence[Resolver] = ()) -> LaunchDescription:
+    """Read a launch (or, through one of ``resolvers``, scenario) YAML file, given by path or by
+    name (see :func:`resolve`)."""
     source = resolve(path).resolve()
     try:
         text = source.read_text(encoding="utf-8")
@@ -379,18 +383,11 @@ def load(path: str | Path) -> LaunchDescription:
         raise LaunchError(f"launch file {path} is not valid YAML: {first}") from None
     if isinstance(doc, Mapping) and "launch" in doc:
         return parse(doc, source)
-    for module_name in RESOLVER_MODULES:
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as exc:
-            if exc.name and (module_name == exc.name or module_name.startswith(exc.name + ".")):
-                continue
-            raise
-        resolver = getattr(module, "launch_description_from", None)
-        if callable(resolver):
-            found = resolver(source, doc)
-            if found is not None:
-                if not isinstance(found, LaunchDescription):
-                    raise LaunchError(f"{module_name} returned {type(found).__name__}")
-                return found
+    for resolver in resolvers:
+        found = resolver(source, doc)
+        if found is not None:
+            if not isinstance(found, LaunchDescription):
+                name = getattr(resolver, "__qualname__", repr(resolver))
+                raise LaunchError(f"{name} returned {type(found).__name__}")
+            return found
     raise LaunchError(f"{path} is neither a launch file ('launch:' map) nor a known scenario")
