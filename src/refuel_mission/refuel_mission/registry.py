@@ -260,6 +260,19 @@ def controller_source(name: str, scenario: ScenarioParams) -> str:
     return make_controller(key, scenario).name
 
 
+def docking_source(name: str, scenario: ScenarioParams) -> str:
+    """:func:`controller_source` of a controller that is to fly the docking phase: the
+    rendezvous controller is refused (the mode switch keeps the two apart)."""
+    key = name.strip()
+    if key == RENDEZVOUS_NAME:
+        docking = [n for n in available_controllers() if n != RENDEZVOUS_NAME]
+        raise ControllerError(
+            f"controller {key!r} is the rendezvous controller; docking controllers: "
+            f"{', '.join(docking)}, or package.module:callable"
+        )
+    return controller_source(key, scenario)
+
+
 __all__ = [
     "BASELINE_NAMES",
     "BUILTIN_NAMES",
@@ -272,6 +285,7 @@ __all__ = [
     "available_controllers",
     "check_controller_name",
     "controller_source",
+    "docking_source",
     "is_builtin",
     "is_spec",
     "make_controller",

@@ -1,5 +1,10 @@
 """``refuel mission [SCENARIO] [--seed N] [--controller NAME] [-p name:=value ...]``.
 
+``--controller`` takes any name of :func:`refuel_mission.registry.available_controllers` (the
+built-ins and the installed ``refuel.controllers`` entry points) or ``package.module:callable``;
+a plug-in flies in the generic ``controller_node`` and publishes ``/<its name>/actuator_cmd``.
+A controller that cannot be built is a usage error (exit status 2) naming it.
+
 Flies one docking run through the node graph (separate processes over DDS, lockstep), records
 it into ``bags/``, then evaluates the bag and prints the docking metrics (DESIGN §5); the summary
 is also written as ``summary.json`` inside the bag folder.
@@ -11,11 +16,20 @@ import argparse
 import json
 import math
 import tempfile
+from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import yaml
 
 from refuel_bringup.cli import EXIT_FAILURE, EXIT_USAGE, CliError
+
+if TYPE_CHECKING:
+    from refuel_bringup.orchestration.launch_file import LaunchDescription
+
+#: The mode switch's node and its parameter naming the docking controller's command source.
+MODE_SWITCH_NODE = "mode_switch_node"
+SWITCH_DOCKING_PARAMETER = "switch.docking_controller"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,7 +40,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--seed", type=int, default=None, help="run seed (start offsets, turbulence)"
     )
     parser.add_argument(
-        "--controller", default=None, help="docking controller (ampc, pid, fuzzy_pid, ndi)"
+        "--controller",
+        default=None,
+        metavar="NAME_OR_MODULE:CALLABLE",
+        help="docking controller: ampc, pid, fuzzy_pid, ndi, an installed refuel.controllers "
+        "entry point, or package.module:callable",
     )
     parser.add_argument(
         "-p",
@@ -40,12 +58,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from refuel_core.params import ParameterError
-
-    from refuel_evaluation.metrics import compute_metrics, format_metrics, trace_from_bag
-    from refuel_bringup.orchestration import LaunchError, ProcessManager
-    from refuel_evaluation.plots import plot_run
-    from refuel_bringup.scenario import launch_description_from
     from refuel_core.scenarios import load_scenario
+    from refuel_evaluation.metrics import compute_metrics, format_metrics, trace_from_bag
+    from refuel_evaluation.plots import plot_run
+    from refuel_mission.registry import ControllerError, docking_source
+
+    from refuel_bringup.orchestration import LaunchError, ProcessManager
+    from refuel_bringup.scenario import launch_description_from
 
     overrides = list(args.overrides)
     if args.seed is not None:
@@ -56,6 +75,10 @@ def run(args: argparse.Namespace) -> int:
         scenario = load_scenario(args.scenario, tuple(overrides))
     except (ParameterError, ValueError) as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
+    try:
+        source = docking_source(scenario.docking_controller, scenario)
+    except ControllerError as exc:
+        raise CliError(str(exc), EXIT_USAGE) from None
     with tempfile.TemporaryDirectory(prefix="refuel_mission_") as tmp:
         resolved = Path(tmp) / f"{scenario.name}.yaml"
         resolved.write_text(yaml.safe_dump({"scenario": {"ros__parameters": _plain(scenario)}}))
@@ -64,11 +87,13 @@ def run(args: argparse.Namespace) -> int:
         except LaunchError as exc:
             raise CliError(str(exc), EXIT_USAGE) from None
         assert description is not None
+        description = _switch_listens_to(description, source)
         recorder = next(n for n in description.nodes if n.name == "recorder_node")
         bag = Path(dict(recorder.parameters)["output"])
         print(
             f"refuel mission: scenario {scenario.name}, seed {scenario.seed}, "
-            f"docking controller {scenario.docking_controller}, recording to {bag}",
+            f"docking controller {scenario.docking_controller} (/{source}/actuator_cmd), "
+            f"recording to {bag}",
             flush=True,
         )
         with ProcessManager(description) as manager:
@@ -96,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
                 "scenario": scenario.name,
                 "seed": scenario.seed,
                 "controller": scenario.docking_controller,
+                "controller_name": source,
                 **summary,
             },
             indent=2,
@@ -103,6 +129,25 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"bag: {bag}  (refuel bag info {bag}); plot: {plot}")
     return 0
+
+
+def _switch_listens_to(description: LaunchDescription, source: str) -> LaunchDescription:
+    """``description`` with mode_switch_node waiting for the docking commands of ``source`` (a
+    plug-in's ``name``, which differs from a ``module:callable`` spec); unchanged when the
+    launch already says so."""
+    nodes = tuple(
+        replace(
+            node,
+            parameters=tuple(
+                (key, source if key == SWITCH_DOCKING_PARAMETER else value)
+                for key, value in node.parameters
+            ),
+        )
+        if node.name == MODE_SWITCH_NODE
+        else node
+        for node in description.nodes
+    )
+    return replace(description, nodes=nodes)
 
 
 def _plain(obj: object) -> object:

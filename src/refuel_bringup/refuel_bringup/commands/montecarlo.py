@@ -4,6 +4,11 @@
 Every run flies the graph's cores in one process (refuel_mission.inprocess); runs go to a
 process pool with a progress bar, or to a Ray cluster with ``--ray``. Writes ``runs.csv``,
 ``summary.md`` and ``miss_vs_closure.png`` into ``--out``.
+
+``--controllers`` takes registry names (built-ins, installed ``refuel.controllers`` entry points)
+and ``package.module:callable`` specs. Each is checked here before any run (a plug-in is built
+once; one that cannot be built is a usage error, exit status 2, naming it); the workers then build
+their own controller from the same string, so nothing but the string crosses process boundaries.
 """
 
 from __future__ import annotations
@@ -19,7 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "scenario", nargs="?", default="default", help="embedded scenario name or YAML path"
     )
     parser.add_argument(
-        "--controllers", default="pid", help="comma-separated: ampc, pid, fuzzy_pid, ndi"
+        "--controllers",
+        default="pid",
+        metavar="A,B,PKG.MOD:MAKE",
+        help="comma-separated docking controllers: ampc, pid, fuzzy_pid, ndi, installed "
+        "refuel.controllers entry points, package.module:callable",
     )
     parser.add_argument("--seeds", type=int, default=100, help="number of runs per controller")
     parser.add_argument(
@@ -45,8 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from refuel_core.params import ParameterError
-
-    from refuel_mission.registry import CONTROLLER_NAMES
+    from refuel_core.scenarios import load_scenario
     from refuel_evaluation.campaign import (
         markdown_table,
         plot_campaign,
@@ -54,20 +62,24 @@ def run(args: argparse.Namespace) -> int:
         summarise,
         write_runs_csv,
     )
-    from refuel_core.scenarios import load_scenario
+    from refuel_mission.registry import ControllerError, docking_source
 
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
-    unknown = [n for n in names if n not in CONTROLLER_NAMES]
-    if unknown or not names:
-        raise CliError(
-            f"unknown controllers {unknown}; choose from {', '.join(CONTROLLER_NAMES)}", EXIT_USAGE
-        )
+    if not names:
+        raise CliError("--controllers names no controller", EXIT_USAGE)
+    if len(set(names)) != len(names):
+        raise CliError(f"--controllers names a controller twice: {', '.join(names)}", EXIT_USAGE)
     if args.seeds < 1 or args.workers < 1 or args.first_seed < 0:
         raise CliError("--seeds and --workers must be >= 1, --first-seed >= 0", EXIT_USAGE)
     try:
         scenario = load_scenario(args.scenario, tuple(args.overrides))
     except (ParameterError, ValueError) as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
+    for name in names:
+        try:
+            docking_source(name, scenario)
+        except ControllerError as exc:
+            raise CliError(str(exc), EXIT_USAGE) from None
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     results = {name: run_campaign(scenario, name, seeds, args.workers, args.ray) for name in names}
     summaries = [summarise(r) for r in results.values()]
