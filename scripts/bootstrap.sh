@@ -20,6 +20,12 @@ if [ ! -f "$stamp" ]; then
   .venv/bin/python -m pip install --quiet -e ".[$extras]"
   touch "$stamp"
 fi
+# The example plug-in controller (entry point example_p; its tests are in pytest's testpaths),
+# editable; --no-deps: refuel is installed above and must not be re-resolved.
+if ! .venv/bin/python -c 'import importlib.metadata as m; m.distribution("refuel-example-controller")' \
+    >/dev/null 2>&1; then
+  .venv/bin/python -m pip install --quiet --no-deps -e examples/refuel_example_controller
+fi
 # Compile the receiver's state equations once (Numba caches the machine code beside
 # refuel_sim_node/rigid_body_equations.py): without this the first node processes of a run would
 # each spend several seconds compiling at start-up. A no-op (under a second) once cached.
