@@ -1,22 +1,19 @@
 """The crosswind case through the shared mission runner: the gust of the scenario's wind group
-reaches the receiver and the drogue, the controllers react to it, and the plot script runs."""
+reaches the receiver and the drogue, and the controllers react to it."""
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
-from refuel_baseline_node.crosswind import main as crosswind_main
 from refuel_baseline_node.pid import PidController
 from refuel_baseline_node.presets import calm_scenario
 from refuel_baseline_node.reference import ReferenceParams
-from refuel_bringup.inprocess import InProcessResult, run_docking
 from refuel_core.frames import ned_to_tanker, tanker_to_ned
 from refuel_core.scenario import ScenarioParams
 from refuel_core.wind.crosswind import CrosswindParams
+from refuel_mission.inprocess import InProcessResult, run_docking
 
 from refuel_baseline_node.config import load_baseline_params
 
@@ -57,19 +54,3 @@ def test_scenario_crosswind_blows_the_drogue_and_the_receiver() -> None:
     assert calm_y < 0.01 and gust_y > 10.0 * max(calm_y, 0.01)
     assert (np.max(np.abs(blown.trace.surfaces_cmd_rad[:, 1]))
             > 5.0 * np.max(np.abs(still.trace.surfaces_cmd_rad[:, 1])))
-
-
-def test_crosswind_script_writes_the_aileron_plot(tmp_path: Path) -> None:
-    out = tmp_path / "cw"
-    assert crosswind_main(["--out", str(out), "--controllers", "pid", "--no-windup-variant",
-                           "--set", "time_limit_s:=14.0"]) == 0
-    assert (out / "crosswind_aileron.png").stat().st_size > 10_000
-    with (out / "crosswind_runs.csv").open(encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    t = np.array([float(r["t_s"]) for r in rows])
-    ail = np.array([float(r["aileron_cmd_rad"]) for r in rows])
-    assert {r["controller"] for r in rows} == {"pid"}
-    # One row per 50 Hz command from the handover to the end of the run (time limit 14 s or
-    # earlier end), finite and within what the plot shows.
-    assert t[0] == 0.0 and np.all(np.diff(t) > 0.0) and t[-1] <= 14.0
-    assert np.all(np.isfinite(ail))

@@ -1,14 +1,17 @@
 """Monte Carlo comparison of the docking controllers on the same seeds, in one table.
 
-``python -m refuel_baseline_node.compare --seeds 50 --scenario paper --out DIR``
+``python -m experiments.baselines.compare --seeds 50 --scenario paper --out DIR
+[--set sensing.preset:=modest]``
 
-Every controller (PID, fuzzy PID, NDI and, when its package is installed, the AMPC) flies the
-docking phase of the same scenario on the same seeds 0..N-1 (the evaluation seeds; tuning uses
-1000+) through the shared mission runner and metrics (:mod:`refuel_baseline_node.campaign` over
-:func:`refuel_mission.inprocess.run_docking`; definitions in :mod:`refuel_evaluation.metrics`),
-two worker processes by default. Gains come from the package YAML (``config/baseline_node.yaml``,
-where the tuned values live) overlaid by any ``--params-file``; the AMPC's from its own package
-YAML or ``--ampc-params-file``.
+Every controller (PID, fuzzy PID, NDI, AMPC) flies the docking phase of the same scenario on the
+same seeds 0..N-1 (the evaluation seeds; tuning uses 1000+) through the product's campaign
+runner (:mod:`refuel_evaluation.campaign`, the in-process mission runner; definitions in
+:mod:`refuel_evaluation.metrics`), two worker processes by default. Without ``--params-file``
+/ ``--ampc-params-file`` every controller is the registry's
+(:func:`refuel_mission.registry.make_controller`: the package YAML, where the tuned gains live,
+with what the scenario sets on it, as the nodes fly); a ``--params-file`` overlays the baselines'
+package YAML, ``--ampc-params-file`` replaces the AMPC's (:mod:`experiments.baselines.flights`),
+the scenario's parameters still applied.
 
 The table is :func:`refuel_evaluation.campaign.markdown_table` (one row per controller): success
 rate with its 95 % Wilson score interval, mean terminal miss and closure speed over the runs
@@ -27,6 +30,9 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from refuel_ampc_node.params import load_ampc_params
+from refuel_core.params import load_params
+from refuel_core.scenarios import load_scenario
 from refuel_evaluation.campaign import (
     CampaignSummary,
     RunResult,
@@ -34,15 +40,8 @@ from refuel_evaluation.campaign import (
     summarise,
     write_runs_csv,
 )
-from refuel_core.scenarios import load_scenario
-from refuel_core.params import load_params
 
-from refuel_baseline_node.campaign import (
-    ControllerSpec,
-    ControllerUnavailableError,
-    default_params,
-    run_campaign,
-)
+from experiments.baselines.flights import ControllerSpec, fly_campaign
 from refuel_baseline_node.config import NODE_NAME, BaselineNodeParams, default_params_file
 
 #: Evaluation seeds are 0..N-1 (tuning seeds start at 1000).
@@ -50,28 +49,21 @@ MAX_EVALUATION_SEEDS = 1000
 
 
 def controller_specs(names: Sequence[str], params_files: Sequence[Path],
-                     ampc_params_file: Path | None) -> tuple[list[ControllerSpec], list[str]]:
-    """Specs for ``names`` (baselines from the package YAML overlaid by ``params_files``, the
-    AMPC from its own); also the names skipped because they are not available, with why."""
-    files: list[str | Path] = [default_params_file(), *params_files]
-    baseline = load_params(BaselineNodeParams, NODE_NAME, params_file=files)
-    specs, skipped = [], []
+                     ampc_params_file: Path | None) -> list[ControllerSpec]:
+    """Specs for ``names``: the registry's controllers, except the baselines when
+    ``params_files`` overlay their package YAML and the AMPC when ``ampc_params_file`` is given."""
+    baseline: BaselineNodeParams | None = None
+    if params_files:
+        files: list[str | Path] = [default_params_file(), *params_files]
+        baseline = load_params(BaselineNodeParams, NODE_NAME, params_file=files)
+    specs = []
     for name in names:
         if name == "ampc":
-            try:
-                if ampc_params_file is not None:
-                    from refuel_ampc_node.params import load_ampc_params
-
-                    params = load_ampc_params(ampc_params_file)
-                else:
-                    params = default_params("ampc")
-            except (ControllerUnavailableError, ImportError) as exc:
-                skipped.append(f"ampc: {exc}")
-                continue
+            params = None if ampc_params_file is None else load_ampc_params(ampc_params_file)
         else:
-            params = getattr(baseline, name)
+            params = None if baseline is None else getattr(baseline, name)
         specs.append(ControllerSpec(name, params))
-    return specs, skipped
+    return specs
 
 
 def summary_row(summary: CampaignSummary) -> dict[str, Any]:
@@ -92,7 +84,7 @@ def _write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line (see module docstring); returns the exit status."""
-    parser = argparse.ArgumentParser(prog="python -m refuel_baseline_node.compare",
+    parser = argparse.ArgumentParser(prog="python -m experiments.baselines.compare",
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=50, help="evaluation seeds 0..N-1")
     parser.add_argument("--scenario", default="paper", help="embedded name or YAML path")
@@ -102,8 +94,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="baseline_node YAML(s), later ones override (default: package)")
     parser.add_argument("--ampc-params-file", type=Path, default=None)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--set", action="append", default=[], metavar="NAME:=VALUE",
-                        help="scenario override, e.g. time_limit_s:=30")
+    parser.add_argument("-s", "--set", action="append", default=[], metavar="NAME:=VALUE",
+                        help="scenario override, e.g. sensing.preset:=modest")
     args = parser.parse_args(argv)
     if not 1 <= args.seeds <= MAX_EVALUATION_SEEDS:
         parser.error(f"--seeds must be in 1..{MAX_EVALUATION_SEEDS}")
@@ -112,16 +104,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
-    specs, skipped = controller_specs(names, args.params_file, args.ampc_params_file)
-    for note in skipped:
-        print(f"compare: skipped {note}", file=sys.stderr)
+    try:
+        specs = controller_specs(names, args.params_file, args.ampc_params_file)
+    except ValueError as exc:
+        parser.error(str(exc))
+    skipped: list[str] = []
     seeds = list(range(args.seeds))
     args.out.mkdir(parents=True, exist_ok=True)
     summaries: list[CampaignSummary] = []
     per_run: list[RunResult] = []
     for spec in specs:
         try:
-            results = run_campaign(spec, scenario, seeds, workers=args.workers)
+            results = fly_campaign(spec, scenario, seeds, workers=args.workers)
         except Exception as exc:  # noqa: BLE001 - one controller's failure must not lose the table
             note = f"{spec.name}: failed with {type(exc).__name__}: {exc}"
             print(f"compare: {note}", file=sys.stderr)

@@ -1,14 +1,16 @@
 """The crosswind case of paper §5.3.2: each controller's aileron command against the +-25 deg limit.
 
-``python -m refuel_baseline_node.crosswind --out DIR [--seed S] [--controllers pid,...]
+``python -m experiments.baselines.crosswind --out DIR [--seed S] [--controllers pid,...]
 [--scenario paper_crosswind] [--set wind.crosswind.peak_mps:=10]``
 
 The crosswind is a scenario option (group ``wind.crosswind``, :mod:`refuel_core.wind.crosswind`):
 the embedded scenario ``paper_crosswind`` is the paper's scenario with the transient gust
 superimposed at t = 12 s and the docking start 16 m behind the drogue, so the gust arrives in
 mid-approach. It lives in the one shared wind field, so the receiver and the hose-drogue both fly
-in it. Every controller flies the same seeded run through the shared mission runner
-(:func:`refuel_mission.inprocess.run_docking`, metrics by :mod:`refuel_evaluation.metrics`);
+in it. Every controller (the registry's, or with ``--params-file`` / ``--ampc-params-file`` as in
+:mod:`experiments.baselines.compare`) flies the same seeded run through the shared mission
+runner (:func:`refuel_mission.inprocess.run_docking`, metrics by
+:mod:`refuel_evaluation.metrics`);
 the plot shows each controller's *requested* aileron (before the actuator clips it) with the
 +-25 deg limit and the gust speed, plus the PID with its anti-windup off (the windup the paper
 describes). The time series go to ``crosswind_runs.csv`` beside the plot.
@@ -23,18 +25,22 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
-from refuel_core.trace import RunTrace
-from refuel_evaluation.metrics import DockingMetrics, compute_metrics
-from refuel_core.scenarios import load_scenario
+from refuel_baseline_node.pid import AntiWindup, PidController, PidParams
 from refuel_core.constants import RAD_TO_DEG, SURFACE_LIMIT_RAD
 from refuel_core.records import Controller
 from refuel_core.scenario import ScenarioParams
+from refuel_core.scenarios import load_scenario
+from refuel_core.trace import RunTrace
 from refuel_core.wind.crosswind import TransientCrosswind
+from refuel_evaluation.metrics import DockingMetrics, compute_metrics
+from refuel_mission.inprocess import run_docking
 
-from refuel_baseline_node.campaign import ControllerUnavailableError, make_controller
-from refuel_baseline_node.compare import controller_specs
-from refuel_baseline_node.pid import AntiWindup, PidController
+from experiments.baselines.compare import controller_specs
+from experiments.baselines.flights import build
+from refuel_baseline_node.config import load_baseline_params
 
 #: Name of the PID variant with anti-windup off in the plot.
 WINDUP_VARIANT_NAME = "pid_windup_off"
@@ -61,9 +67,6 @@ class CrosswindRun:
 
 def fly_case(scenario: ScenarioParams, controllers: Sequence[Controller]) -> list[CrosswindRun]:
     """Fly the (seeded) scenario once per controller through the shared runner."""
-    # Imported here: the runner's message layer stays out of the core's imports.
-    from refuel_mission.inprocess import run_docking
-
     runs = []
     for controller in controllers:
         trace = run_docking(scenario, controller).trace
@@ -74,11 +77,7 @@ def fly_case(scenario: ScenarioParams, controllers: Sequence[Controller]) -> lis
 def plot_ailerons(runs: Sequence[CrosswindRun], gust: TransientCrosswind, path: Path,
                   limit_rad: float = SURFACE_LIMIT_RAD) -> None:
     """PNG of every run's requested aileron [deg] against +-limit, with the gust speed."""
-    import matplotlib
-
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     fig, (ax, ax_g) = plt.subplots(2, 1, sharex=True, figsize=(9, 6),
                                    gridspec_kw={"height_ratios": [3, 1]})
     t_max = 0.0
@@ -118,7 +117,7 @@ def write_runs_csv(runs: Sequence[CrosswindRun], path: Path) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line (see module docstring); returns the exit status."""
-    parser = argparse.ArgumentParser(prog="python -m refuel_baseline_node.crosswind",
+    parser = argparse.ArgumentParser(prog="python -m experiments.baselines.crosswind",
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--seed", type=int, default=0)
@@ -139,16 +138,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not scenario.wind.crosswind.enabled:
         parser.error(f"scenario {args.scenario!r} has no crosswind (wind.crosswind.enabled)")
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
-    specs, skipped = controller_specs(names, args.params_file, args.ampc_params_file)
+    try:
+        specs = controller_specs(names, args.params_file, args.ampc_params_file)
+    except ValueError as exc:
+        parser.error(str(exc))
     controllers: list[Controller] = []
     for spec in specs:
-        try:
-            controllers.append(make_controller(spec))
-        except ControllerUnavailableError as exc:
-            skipped.append(f"{spec.name}: {exc}")
+        controllers.append(build(spec, scenario))
         if spec.name == "pid" and not args.no_windup_variant:
             # The paper's point (§5.3.2) is integrator windup: show the PID without anti-windup.
-            controllers.append(PidController(replace(spec.params, anti_windup=AntiWindup.OFF),
+            pid: PidParams = (spec.params if spec.params is not None
+                              else load_baseline_params().pid)
+            controllers.append(PidController(replace(pid, anti_windup=AntiWindup.OFF),
                                              name=WINDUP_VARIANT_NAME))
     runs = fly_case(scenario, controllers)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -163,8 +164,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{run.controller:15s} max |aileron cmd| "
               f"{run.max_abs_aileron_cmd_rad * RAD_TO_DEG:6.1f} deg  saturation "
               f"{100 * m.saturation_rate:5.1f} %  {outcome}  miss {m.miss_distance_m:.3f} m")
-    for note in skipped:
-        print(f"crosswind: skipped {note}", file=sys.stderr)
     return 0
 
 

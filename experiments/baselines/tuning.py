@@ -1,6 +1,6 @@
 """One repeatable tuning procedure for every docking controller (PID, fuzzy PID, NDI, AMPC).
 
-``python -m refuel_baseline_node.tuning --controller pid|fuzzy_pid|ndi|ampc --seed S``
+``python -m experiments.baselines.tuning --controller pid|fuzzy_pid|ndi|ampc --seed S``
 
 Procedure (the same for every controller; only the gain list differs)
 ---------------------------------------------------------------------
@@ -19,11 +19,12 @@ Procedure (the same for every controller; only the gain list differs)
   with miss = 3 m when the probe never crossed the capture plane (breakaway, time limit). The
   last term makes a run that never reaches the plane (typically a divergence the mode switch
   cut short, whose truncated RMSE would otherwise look small) cost more than any crossing. Flown
-  by the mission's in-process runner and metrics (:mod:`refuel_baseline_node.campaign` over
-  :func:`refuel_mission.inprocess.run_docking`, the loop the evaluation uses) in the chosen
-  scenario (default: the paper's).
+  by the product's campaign runner and metrics (:mod:`experiments.baselines.flights` over
+  :mod:`refuel_evaluation.campaign`, the loop the evaluation uses) in the chosen scenario
+  (default: the paper's), with what the scenario sets on the controller (the AMPC's drogue
+  filter under sensing, its tanker track).
 * **Seeds**: tuning seeds ``first_tuning_seed + i`` (default 1000, 1001, ...), disjoint from the
-  evaluation seeds 0..49 of :mod:`refuel_baseline_node.compare`.
+  evaluation seeds 0..49 of :mod:`experiments.baselines.compare`.
 * **Search**: a seeded (1+lambda) evolution strategy (Rechenberg/Schwefel; step size adapted by
   success, as the 1/5th rule): start at the defaults, sample lambda candidates
   u_i = clip(u_best + sigma N(0, I), 0, 1), keep the best if it lowers the cost; sigma grows by
@@ -53,16 +54,14 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 import yaml
-from refuel_evaluation.metrics import DockingMetrics
+from refuel_core.params import load_params
 from refuel_core.scenario import ScenarioParams
+from refuel_core.scenarios import load_scenario
+from refuel_evaluation.metrics import DockingMetrics
+from refuel_mission.registry import CONTROLLER_NAMES
 
-from refuel_baseline_node.campaign import (
-    CONTROLLER_NAMES,
-    ControllerSpec,
-    ControllerUnavailableError,
-    default_params,
-    run_campaign,
-)
+from experiments.baselines.flights import ControllerSpec, default_params, fly_campaign
+from refuel_baseline_node.config import NODE_NAME, BaselineNodeParams
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -242,7 +241,7 @@ def tune(name: str, *, seed: int, budget: int = DEFAULT_BUDGET,
 
     def cost_of(u: FloatArray, label: str) -> float:
         spec = ControllerSpec(name, _apply(base, gains, u))
-        results = run_campaign(spec, scenario, seeds, workers=workers, progress=progress,
+        results = fly_campaign(spec, scenario, seeds, workers=workers, progress=progress,
                                desc=label)
         return float(np.mean([run_cost(r.metrics) for r in results]))
 
@@ -299,10 +298,6 @@ def result_yaml(result: TuningResult, header: str) -> str:
 def _base_params(name: str, base_file: Path | None, pid_from: Path | None) -> Any:
     """The start point: code defaults, or a YAML's group; for fuzzy_pid optionally the nominal
     PID of another YAML's ``pid`` group (a fuzzy PID is designed around a tuned PID)."""
-    from refuel_core.params import load_params
-
-    from refuel_baseline_node.config import NODE_NAME, BaselineNodeParams
-
     if pid_from is not None and name != "fuzzy_pid":
         raise ValueError("--pid-from applies to --controller fuzzy_pid only")
     if base_file is not None and name == "ampc":
@@ -319,7 +314,7 @@ def _base_params(name: str, base_file: Path | None, pid_from: Path | None) -> An
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line (see module docstring); returns the exit status."""
     parser = argparse.ArgumentParser(
-        prog="python -m refuel_baseline_node.tuning",
+        prog="python -m experiments.baselines.tuning",
         description="Tune a docking controller's gains on seeds disjoint from the evaluation's.",
         epilog="Gain spaces: " + "; ".join(SPACES.values()),
     )
@@ -333,6 +328,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--scenario", default="paper", help="embedded scenario name or YAML")
     parser.add_argument("--time-limit", type=float, default=None,
                         help="override the scenario's time limit [s]")
+    parser.add_argument("-s", "--set", action="append", default=[], metavar="NAME:=VALUE",
+                        help="scenario override, e.g. sensing.preset:=modest")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--base-params-file", type=Path, default=None,
                         help="start from this baseline_node YAML's group of the controller "
@@ -343,14 +340,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="YAML to write (default stdout)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
-    from refuel_core.scenarios import load_scenario
-
-    overrides = () if args.time_limit is None else (f"time_limit_s:={args.time_limit}",)
-    scenario = load_scenario(args.scenario, overrides)
+    overrides = tuple(args.set) + (
+        () if args.time_limit is None else (f"time_limit_s:={args.time_limit}",))
+    try:
+        scenario = load_scenario(args.scenario, overrides)
+    except ValueError as exc:
+        parser.error(str(exc))
     seeds = [args.first_tuning_seed + i for i in range(args.tuning_seeds)]
     try:
         base = _base_params(args.controller, args.base_params_file, args.pid_from)
-    except (ControllerUnavailableError, ValueError) as exc:
+    except ValueError as exc:
         print(f"tuning: {exc}", file=sys.stderr)
         return 1
     started = time.monotonic()
@@ -358,17 +357,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         result = tune(args.controller, seed=args.seed, budget=args.budget, tuning_seeds=seeds,
                       scenario=scenario, workers=args.workers, progress=not args.quiet,
                       base_params=base)
-    except (ControllerUnavailableError, ValueError) as exc:
+    except ValueError as exc:
         print(f"tuning: {exc}", file=sys.stderr)
         return 1
     header = (
-        f"Tuned by: python -m refuel_baseline_node.tuning --controller {args.controller} "
+        f"Tuned by: python -m experiments.baselines.tuning --controller {args.controller} "
         f"--seed {args.seed} --budget {args.budget} --tuning-seeds {args.tuning_seeds} "
         f"--first-tuning-seed {args.first_tuning_seed} --scenario {args.scenario} "
         f"--workers {args.workers}"
         + (f" --base-params-file {args.base_params_file}" if args.base_params_file else "")
         + (f" --pid-from {args.pid_from}" if args.pid_from else "")
         + (f" --time-limit {args.time_limit}" if args.time_limit is not None else "")
+        + "".join(f" --set {o}" for o in args.set)
         + f"\ncost (mean J over seeds {seeds[0]}..{seeds[-1]}): start {result.initial_cost:.4f}"
         f" -> tuned {result.best_cost:.4f} after {result.evaluations} evaluations"
     )

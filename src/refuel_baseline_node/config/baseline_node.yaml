@@ -5,13 +5,14 @@
 # profile of refuel_core.closure shared with the AMPC, paper Table 1 limits, 50 Hz) and are not
 # repeated here.
 #
-# Gains: tuned with one procedure and budget for every controller (refuel_baseline_node.tuning:
-# seeded (1+4)-ES, seed 7, 32 candidates after the start point, paper scenario with a 30 s time
-# limit, shared mission runner, tuning seeds 1000..1005, disjoint from the evaluation seeds
-# 0..49), each started from the previously shipped gains (config/tuning/start.yaml), which
-# re-centres the log boxes [g/4, 4 g] past the edges the earlier search had stopped at; the fuzzy
-# PID's nominal PID starts from the newly tuned PID (--pid-from). Exact commands and costs are in
-# the headers of config/tuning/*.yaml (one command each, about 4 to 7 min on one shared core);
+# Gains: tuned with one procedure and budget for every controller (the study
+# experiments/baselines/tuning.py: seeded (1+4)-ES, seed 7, 32 candidates after the start point,
+# paper scenario with a 30 s time limit, shared mission runner, tuning seeds 1000..1005, disjoint
+# from the evaluation seeds 0..49), each started from the previously shipped gains
+# (experiments/baselines/tuning/start.yaml), which re-centres the log boxes [g/4, 4 g] past the
+# edges the earlier search had stopped at; the fuzzy PID's nominal PID starts from the newly
+# tuned PID (--pid-from). Exact commands and costs are in the headers of
+# experiments/baselines/tuning/*.yaml (one command each, about 4 to 7 min on one shared core);
 # the values are copied here at full precision. Mean cost J over the tuning seeds:
 #   pid        cost (mean J over seeds 1000..1005): start 5.8991 -> tuned 3.4650 after 32 evaluations
 #   ndi        cost (mean J over seeds 1000..1005): start 5.6573 -> tuned 4.4648 after 32 evaluations

@@ -1,4 +1,4 @@
-"""refuel_baseline_node: the baseline docking controllers (ROS-free cores) and their tools.
+"""refuel_baseline_node: the baseline docking controllers (ROS-free cores) and their node.
 
 Controllers (each a :class:`refuel_core.records.Controller`: ``name``, ``reset``, ``step``):
 
@@ -9,13 +9,10 @@ Controllers (each a :class:`refuel_core.records.Controller`: ``name``, ``reset``
 * :class:`~refuel_baseline_node.ndi.NdiController` (``ndi``): dynamic inversion of the NumPy
   6-DOF model, NDI or incremental NDI.
 
-Tools: :mod:`~refuel_baseline_node.config` (node parameters, ``build_controller``),
-:mod:`~refuel_baseline_node.campaign` (controllers from parameter sets, flown in parallel
-through the shared mission runner :func:`refuel_mission.inprocess.run_docking`),
-:mod:`~refuel_baseline_node.tuning` (``python -m refuel_baseline_node.tuning``),
-:mod:`~refuel_baseline_node.compare` (``python -m refuel_baseline_node.compare``),
-:mod:`~refuel_baseline_node.crosswind` (``python -m refuel_baseline_node.crosswind``, scenario
-``paper_crosswind``).
-Runs and metrics are the mission's own (:mod:`refuel_mission.inprocess`,
-:mod:`refuel_evaluation.metrics`); the crosswind is a scenario option of the shared wind field.
+Around them: :mod:`~refuel_baseline_node.config` (node parameters ``BaselineNodeParams``,
+``build_controller``), :mod:`~refuel_baseline_node.reference` (the closure reference and
+tracking error), :mod:`~refuel_baseline_node.limits` (actuator limits, saturation monitor),
+:mod:`~refuel_baseline_node.presets` (small scenarios for quick checks) and the node
+(:mod:`~refuel_baseline_node.node`). Comparison, tuning and the crosswind case are studies in
+``experiments/baselines/``.
 """

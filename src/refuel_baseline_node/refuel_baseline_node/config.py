@@ -9,7 +9,7 @@ YAML layout (``config/baseline_node.yaml``)::
         fuzzy_pid: {pid: {...}, fuzzy: {...}}
         ndi: {...}                 # NdiParams
 
-The tuning script (:mod:`refuel_baseline_node.tuning`) writes a file of the same layout.
+The tuning study (``python -m experiments.baselines.tuning``) writes a file of the same layout.
 """
 
 from __future__ import annotations

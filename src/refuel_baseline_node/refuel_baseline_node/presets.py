@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from refuel_core.trace import RunTrace
 from refuel_core.scenario import ScenarioParams
+from refuel_core.trace import RunTrace
 from refuel_core.wind.dryden import DrydenParams, TurbulencePreset
 from refuel_core.wind.field import WindFieldParams
 

@@ -9,7 +9,10 @@ import pytest
 import yaml
 from refuel_baseline_node.pid import PidParams
 from refuel_baseline_node.presets import calm_scenario
-from refuel_baseline_node.tuning import (
+from refuel_core.params import build
+from refuel_evaluation.metrics import DockingMetrics
+
+from experiments.baselines.tuning import (
     FAILURE_WEIGHT_M,
     MISS_CAP_M,
     NO_CROSSING_WEIGHT_M,
@@ -21,8 +24,6 @@ from refuel_baseline_node.tuning import (
     set_path,
     tune,
 )
-from refuel_bringup.evaluation import DockingMetrics
-from refuel_core.params import build
 
 #: A 4 s run from 6 m behind: the probe never reaches the drogue, so the cost is the time-limit
 #: penalty plus RMSE and saturation, which still depends on every gain.
