@@ -51,7 +51,7 @@ from refuel_core.constants import (
     SURFACE_LIMIT_RAD,
     SURFACE_RATE_LIMIT_RADPS,
 )
-from refuel_core.frames import enu_to_ned, ned_to_tanker
+from refuel_core.frames import enu_to_ned, euler_ned_from_quat_enu, ned_to_tanker
 from refuel_core.statistics import wilson_interval  # re-exported: the one implementation
 from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
 
@@ -233,8 +233,12 @@ def compute_metrics(
     )
 
 
-def trace_from_bag(path: str | Path, tanker_track_rad: float = 0.0) -> RunTrace:
-    """Read a mission bag into a :class:`RunTrace` (BagError for unreadable bags)."""
+def trace_from_bag(path: str | Path, tanker_track_rad: float | None = None) -> RunTrace:
+    """Read a mission bag into a :class:`RunTrace` (BagError for unreadable bags).
+
+    The docking errors are taken in the tanker frame of ``tanker_track_rad`` (clockwise from
+    north [rad]); None reads the track from the bag's first ``/tanker/odom`` (its yaw), and 0
+    when the bag has none."""
     from refuel_msgs_py.gen.refuel_msgs import DockingEvent
     from refuel_recording.bag_reader import open_bag
 
@@ -243,10 +247,17 @@ def trace_from_bag(path: str | Path, tanker_track_rad: float = 0.0) -> RunTrace:
     commands: dict[int, tuple[float, FloatArray, str]] = {}
     event = None
     breakaway_reason = ""
+    track_from_bag: float | None = None
     with open_bag(path) as bag:
-        topics = ["/receiver/state", "/drogue/state", "/receiver/actuator_cmd", "/refuel/event"]
+        topics = ["/receiver/state", "/drogue/state", "/receiver/actuator_cmd", "/refuel/event",
+                  "/tanker/odom"]
         for m in bag.messages(topics=[t for t in topics if t in bag.topics]):
             msg = m.message
+            if m.topic == "/tanker/odom":
+                if track_from_bag is None:
+                    q = msg.pose.pose.orientation
+                    track_from_bag = float(euler_ned_from_quat_enu([q.x, q.y, q.z, q.w])[2])
+                continue
             if m.topic == "/receiver/state":
                 p = msg.probe_tip_map_m
                 stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -270,6 +281,8 @@ def trace_from_bag(path: str | Path, tanker_track_rad: float = 0.0) -> RunTrace:
     if not steps:
         raise ValueError(f"bag {path} holds no matching receiver and drogue states")
     t = np.array([receiver[k][0] for k in steps])
+    if tanker_track_rad is None:
+        tanker_track_rad = 0.0 if track_from_bag is None else track_from_bag
     rel = ned_to_tanker(np.array([receiver[k][1] - drogue[k] for k in steps]), tanker_track_rad)
     pitch = np.array([receiver[k][2] for k in steps])
     cmd_steps = sorted(commands)

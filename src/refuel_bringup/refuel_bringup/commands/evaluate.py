@@ -19,7 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", action="store_true", help="write run.png into each bag folder")
     parser.add_argument("--json", action="store_true", help="one JSON object per bag on stdout")
     parser.add_argument(
-        "--track-rad", type=float, default=0.0, help="tanker track of the run [rad]"
+        "--track-rad", type=float, default=None,
+        help="tanker track of the run [rad] (default: read from the bag's /tanker/odom)",
     )
 
 
