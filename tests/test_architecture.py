@@ -35,6 +35,7 @@ import ast
 import json
 import re
 import sys
+import tomllib
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -615,3 +616,29 @@ def test_colcon_meta_adds_no_dependencies() -> None:
         if "dependencies" in opts
     }
     assert not extra, f"colcon.meta lists dependencies (declare them in package.xml): {extra}"
+
+
+def test_root_pytest_collects_every_package_test_folder() -> None:
+    """Each package's test/ folder is in testpaths (else the root pytest silently skips it)."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    options = config["tool"]["pytest"]["ini_options"]
+    listed = {str(Path(p)) for p in options["testpaths"]}
+    folders = {str(pkg.root.relative_to(ROOT) / "test") for pkg in python_packages() if pkg.tests}
+    assert not folders - listed, f"test folders missing from testpaths: {sorted(folders - listed)}"
+    assert "tests" in listed
+    assert "--import-mode=importlib" in options["addopts"]
+
+
+@pytest.mark.parametrize("pkg", python_packages(), ids=_ids(python_packages()))
+def test_setup_py_declares_pytest_for_tests(pkg: Package) -> None:
+    """ament_python's convention: ``tests_require=["pytest"]`` beside the test_depend."""
+    tree = ast.parse((pkg.root / "setup.py").read_text(encoding="utf-8"))
+    calls = [
+        n
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "setup"
+    ]
+    values = [
+        ast.literal_eval(k.value) for c in calls for k in c.keywords if k.arg == "tests_require"
+    ]
+    assert values and "pytest" in values[0], f"{pkg.root.relative_to(ROOT)}/setup.py: tests_require"

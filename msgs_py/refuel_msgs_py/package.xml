@@ -12,6 +12,7 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>refuel_core</exec_depend>
   <exec_depend>refuel_msgs</exec_depend>
+  <test_depend>python3-mcap-ros2-support-pip</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

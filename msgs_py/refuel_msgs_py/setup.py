@@ -14,6 +14,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
     ],
     install_requires=["setuptools", "cyclonedds==11.0.1", "rosbags==0.11.9"],
+    tests_require=["pytest"],
     zip_safe=True,
     maintainer="refuel maintainers",
     description="ROS 2 Jazzy message classes, CDR and RIHS01 hashes without rclpy",

@@ -22,6 +22,7 @@ setup(
     package_data={"": ["*.yaml", "*.xml", "*.json", "*.npz", "*.zip", "py.typed"]},
     include_package_data=True,
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=False,
     description="ROS-free shared numerics: frames, units, configuration dataclasses, the shared wind field (Burnham-Hallock wake, frozen Dryden turbulence), controller protocol",
     license="Apache-2.0",

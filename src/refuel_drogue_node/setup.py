@@ -22,6 +22,7 @@ setup(
     package_data={"": ["*.yaml", "*.xml", "*.json", "*.npz", "*.zip", "py.typed"]},
     include_package_data=True,
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=False,
     description="Lumped-mass hose-drogue dynamics in the shared wind field, bow wave and capture; publishes /drogue_pose",
     license="Apache-2.0",

@@ -24,6 +24,7 @@ setup(
     package_data={"": ["*.yaml", "*.xml", "*.json", "*.npz", "*.zip", "py.typed"]},
     include_package_data=True,
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=False,
     description=(
         "Node runtime over Cyclone DDS following ROS 2 Jazzy wire conventions (no rclpy): "

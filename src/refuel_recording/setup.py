@@ -21,6 +21,7 @@ setup(
     package_data={"": ["*.yaml", "*.xml", "*.json", "*.npz", "*.zip", "py.typed"]},
     include_package_data=True,
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=False,
     description="MCAP recorder node, rosbag2 bag writer, reader and repair",
     license="Apache-2.0",

@@ -26,6 +26,7 @@ setup(
     },
     include_package_data=True,
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=False,
     description=(
         "Receiver plant: JSBSim 6-DOF receiver UAV in the tanker wake and Dryden turbulence; "
