@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 from refuel_ampc_node.controller import AmpcController
 from refuel_ampc_node.params import load_ampc_params
-from refuel_bringup.evaluation import compute_metrics
-from refuel_bringup.inprocess import run_docking
-from refuel_bringup.scenarios import load_scenario
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import DrogueState
+from refuel_core.scenarios import load_scenario
+from refuel_evaluation.metrics import compute_metrics
+from refuel_mission.inprocess import run_docking
 from refuel_sim_node.jsbsim_plant import PlantParams
 from refuel_sim_node.numpy_plant import NumpyPlant
 

@@ -10,15 +10,25 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from refuel_ampc_node.evaluate_docking import (
+from refuel_ampc_node.params import load_ampc_params
+from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
+from refuel_core.params import ParameterError
+from refuel_core.scenarios import load_scenario
+from refuel_evaluation.campaign import RunResult
+from refuel_evaluation.campaign import summarise as shared_summarise
+from refuel_evaluation.metrics import DockingMetrics, wilson_interval
+from refuel_sim_node.aircraft_params import RECEIVER
+
+from experiments.ampc.evaluate_docking import (
     RunRecord,
     breakaway_reasons,
+    build_receiver,
     format_summary,
+    main,
+    run_seed,
     summarise,
+    write_outputs,
 )
-from refuel_bringup.evaluation import DockingMetrics, wilson_interval
-from refuel_bringup.montecarlo import RunResult
-from refuel_bringup.montecarlo import summarise as shared_summarise
 
 
 def _metrics(success: bool, miss: float, closure: float, breakaway: str = "") -> DockingMetrics:
@@ -82,15 +92,6 @@ def test_a_slow_crossing_is_judged_along_the_tilted_plane_normal() -> None:
     sinks relative to the drogue at the crossing, so the closure along the plane's normal, the
     one DESIGN §5 judges, is below 0.5 m/s. The record keeps both, and the plane-normal closure
     is the translational one, -(relative velocity) . n, to within the plane's turn over a tick."""
-    from refuel_ampc_node.evaluate_docking import run_seed
-    from refuel_ampc_node.params import load_ampc_params
-    from refuel_bringup.scenarios import load_scenario
-    from refuel_core.constants import (
-        CAPTURE_RADIUS_M,
-        CLOSURE_SPEED_MAX_MPS,
-        CLOSURE_SPEED_MIN_MPS,
-    )
-
     record = run_seed(load_scenario("paper", ()), load_ampc_params(), 4)
     m = record.result.metrics
     assert not m.success and not m.breakaway and m.miss_distance_m <= CAPTURE_RADIUS_M
@@ -112,8 +113,6 @@ def test_a_slow_crossing_is_judged_along_the_tilted_plane_normal() -> None:
 
 def test_outputs_include_the_closure_plot(tmp_path: Path) -> None:
     """write_outputs writes the CSV with the judged closure and the three plots."""
-    from refuel_ampc_node.evaluate_docking import write_outputs
-
     records = [
         _record(0, _metrics(True, 0.1, 0.9), 0, 1.5, closure_normal=0.85, tilt=20.0),
         _record(1, _metrics(False, 0.2, 0.6), 0, 1.5, closure_normal=0.45, tilt=10.0),
@@ -133,10 +132,6 @@ def test_receiver_variation_is_validated_and_names_the_field(
 ) -> None:
     """``-r group.name:=value`` changes one receiver parameter and nothing else; a bad one is
     refused before any run, naming the field."""
-    from refuel_ampc_node.evaluate_docking import build_receiver, main
-    from refuel_core.params import ParameterError
-    from refuel_sim_node.aircraft_params import RECEIVER
-
     assert build_receiver(()) is RECEIVER
     faster = build_receiver(["propulsion.time_constant_s:=0.3"])
     assert faster.propulsion.time_constant_s == 0.3
@@ -154,12 +149,7 @@ def test_a_faster_engine_turns_a_too_fast_crossing_into_a_docking() -> None:
     in the last second, and the probe, following it up, closes along the tilted plane's normal
     at over 2 m/s): the throttle cannot slow the receiver through the engine's 1 s lag. The same
     run with a 0.3 s engine (plant and prediction model) docks: the failure is the receiver's
-    X authority, not the controller's aim (package README, "What limits docking")."""
-    from refuel_ampc_node.evaluate_docking import build_receiver, run_seed
-    from refuel_ampc_node.params import load_ampc_params
-    from refuel_bringup.scenarios import load_scenario
-    from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS
-
+    X authority, not the controller's aim (experiments/ampc/README.md, "What limits docking")."""
     scenario, params = load_scenario("paper", ()), load_ampc_params()
     shipped = run_seed(scenario, params, 18)
     m = shipped.result.metrics

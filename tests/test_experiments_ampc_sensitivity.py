@@ -1,6 +1,6 @@
 """The receiver sensitivity study's pieces: value parsing, the table and the plot (synthetic
 campaign summaries), and a value at fault refused before any run. The flown effect of the
-engine's lag is tested in test_ampc_evaluate.py (seed 18)."""
+engine's lag is tested in test_experiments_ampc_evaluate.py (seed 18)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import math
 from pathlib import Path
 
 import pytest
-from refuel_ampc_node.sensitivity import (
+
+from experiments.ampc.sensitivity import (
     SUMMARY_COLUMNS,
     SensitivityPoint,
     main,

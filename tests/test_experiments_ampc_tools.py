@@ -1,19 +1,21 @@
-"""The AMPC's diagnostic tools: the tuner's draws and overrides, the linearised plant of the
-tracking probe, and the steady-drogue world of ``diagnose --mode steady``."""
+"""The AMPC's study tools (experiments/ampc): the tuner's draws and overrides, the linearised
+plant of the tracking probe, and the steady-drogue world of ``diagnose --mode steady``."""
 
 from __future__ import annotations
 
 import numpy as np
-from refuel_ampc_node.diagnose import record_drogue, steady_drogue_scenario
 from refuel_ampc_node.params import AmpcParams, load_ampc_params
-from refuel_ampc_node.tracking_probe import LinearisedPlant, probe
-from refuel_bringup.scenarios import load_scenario
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import ActuatorCommand
+from refuel_core.scenarios import load_scenario
 from refuel_sim_node.jsbsim_plant import PlantParams
 from refuel_sim_node.numpy_plant import NumpyPlant
 
-from refuel_ampc_node import tune
+from experiments.ampc import tune
+from experiments.ampc.diagnose import steady_drogue_scenario
+from experiments.ampc.drogue_record import record_drogue
+from experiments.ampc.linearised_plant import LinearisedPlant
+from experiments.ampc.tracking_probe import probe
 
 #: Seed of the tuner draws sampled here.
 RNG_SEED = 3

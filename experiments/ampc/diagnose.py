@@ -1,10 +1,11 @@
-"""Where the docking miss comes from: ``python -m refuel_ampc_node.diagnose --seeds 1000..1007``.
+"""Where the docking miss comes from: ``python -m experiments.ampc.diagnose --seeds 1000..1007``.
 
 A diagnostic, never the shipped controller. With the bow wave off (the paper scenario) the
 hose-drogue does not depend on the receiver before contact, so its trajectory for a seed can be
-flown once without a receiver (:func:`record_drogue`) and then handed to the controller as a
-*clairvoyant* predictor (:class:`ClairvoyantPredictor`: the true future drogue position and
-velocity over the horizon, relative to the nominal station). The gap between the shipped
+flown once without a receiver (:func:`experiments.ampc.drogue_record.record_drogue`) and then
+handed to the controller as a *clairvoyant* predictor
+(:class:`~experiments.ampc.clairvoyant.ClairvoyantPredictor`: the true future drogue position
+and velocity over the horizon, relative to the nominal station). The gap between the shipped
 predictor and the clairvoyant one bounds what a better drogue predictor can gain; what remains
 with the clairvoyant one is tracking (airframe agility, receiver turbulence, model error).
 
@@ -25,109 +26,30 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from refuel_core.frames import ned_to_tanker
-from refuel_core.records import AircraftState, DrogueState
-from refuel_core.scenario import ScenarioParams
-
-from refuel_ampc_node.controller import AmpcController
 from refuel_ampc_node.params import AmpcParams
+from refuel_core.frames import ned_to_tanker
+from refuel_core.scenario import ScenarioParams
+from refuel_core.scenarios import load_scenario
+from refuel_core.wind import CalmAir
+from refuel_evaluation.metrics import compute_metrics
+from refuel_mission.inprocess import run_docking
+from refuel_sim_node.numpy_plant import NumpyPlant
+
+from experiments.ampc.clairvoyant import DiagnosticController
+from experiments.ampc.drogue_record import record_drogue
+from experiments.ampc.evaluate_docking import build_params, resolve_scenario_name
+from experiments.ampc.linearised_plant import LinearisedPlant
 
 FloatArray = npt.NDArray[np.float64]
 
 #: Window before the first crossing over which the terminal tracking RMS is taken [s] (about
 #: the last 2.5 m of closure at the default 0.8 m/s).
 TERMINAL_WINDOW_S = 3.0
-#: Look-ahead at which the shipped predictor's error is reported [s] (half the 2 s horizon).
-PREDICTION_CHECK_S = 1.0
-
-
-@dataclass(frozen=True)
-class DrogueRecord:
-    """Drogue trajectory flown without a receiver: times (N,) [s], NED position and velocity
-    (N, 3) [m, m/s]."""
-
-    t_s: FloatArray
-    pos_ned_m: FloatArray
-    vel_ned_mps: FloatArray
-
-    def at(self, t_s: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Linear interpolation of position and velocity (len(t), 3) at times ``t_s``."""
-        pos = np.column_stack([np.interp(t_s, self.t_s, self.pos_ned_m[:, i]) for i in range(3)])
-        vel = np.column_stack([np.interp(t_s, self.t_s, self.vel_ned_mps[:, i])
-                               for i in range(3)])
-        return pos, vel
-
-
-def record_drogue(scenario: ScenarioParams, t_end_s: float | None = None) -> DrogueRecord:
-    """Fly the scenario's hose-drogue alone at its control period up to ``t_end_s`` [s]."""
-    from refuel_drogue_node.drogue_sim import build_hose_drogue
-    from refuel_drogue_node.hose_params import HoseDrogueParams
-
-    hose = build_hose_drogue(scenario, HoseDrogueParams())
-    s0 = hose.state()
-    end = scenario.time_limit_s + 3.0 if t_end_s is None else t_end_s
-    n = int(math.ceil((end - s0.t_s) / scenario.control_period_s)) + 1
-    ts, ps, vs = [], [], []
-    for k in range(n):
-        t = s0.t_s + k * scenario.control_period_s
-        st = hose.tick(t).state
-        ts.append(st.t_s)
-        ps.append(np.asarray(st.pos_ned_m, dtype=float))
-        vs.append(np.asarray(st.vel_ned_mps, dtype=float))
-    return DrogueRecord(np.array(ts), np.array(ps), np.array(vs))
-
-
-class ClairvoyantPredictor:
-    """The true future drogue over the horizon (diagnostic only; needs the recorded run)."""
-
-    def __init__(self, record: DrogueRecord, controller: AmpcController) -> None:
-        self.record = record
-        self.controller = controller
-        self.t_now_s = 0.0
-
-    def reset(self, vel_rel_m: FloatArray) -> None:
-        """Nothing to forget."""
-
-    def observe(self, pos_rel_m: FloatArray, vel_rel_mps: FloatArray) -> None:
-        """Nothing to learn."""
-
-    def predict(self, pos_rel_m: FloatArray,
-                horizon_s: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """True positions/velocities (H, 3) relative to p_nom, tanker frame."""
-        c = self.controller
-        times = self.t_now_s + np.asarray(horizon_s, dtype=float)
-        pos, vel = self.record.at(times)
-        p_nom = np.array([c.nominal_station_ned_m(float(t)) for t in times])
-        v_nom = c.model.operating_point.v_nom_ned_mps
-        track = c.params.tanker_track_rad
-        return ned_to_tanker(pos - p_nom, track), ned_to_tanker(vel - v_nom, track)
-
-
-class DiagnosticController(AmpcController):
-    """The AMPC with a swappable predictor, logging its 1 s-ahead predictions."""
-
-    def __init__(self, params: AmpcParams, record: DrogueRecord | None) -> None:
-        super().__init__(params)
-        self.clairvoyant = record is not None
-        if record is not None:
-            self.predictor = ClairvoyantPredictor(record, self)  # type: ignore[assignment]
-        #: (time [s], predicted drogue position relative to p_nom at that time (3,) [m]).
-        self.pred_log: list[tuple[float, FloatArray]] = []
-
-    def _cycle_update(self, receiver: AircraftState, drogue: DrogueState, t: float) -> None:
-        if isinstance(self.predictor, ClairvoyantPredictor):
-            self.predictor.t_now_s = t
-        super()._cycle_update(receiver, drogue, t)
-        d_pos, _ = self._drogue_relative(drogue, t)
-        # The predictors answer for the horizon dt, 2 dt, ... (Np steps): take the check step.
-        step = round(PREDICTION_CHECK_S / self.params.dt_s) - 1
-        pos, _ = self.predictor.predict(d_pos, self._horizon_s)
-        self.pred_log.append((t + PREDICTION_CHECK_S, pos[step]))
 
 
 def steady_drogue_scenario(scenario: ScenarioParams) -> ScenarioParams:
@@ -136,17 +58,12 @@ def steady_drogue_scenario(scenario: ScenarioParams) -> ScenarioParams:
 
 
 #: Receiver plants of ``--receiver``: JSBSim; the NumPy model in the scenario's wind or in calm
-#: air; the NumPy model's linearisation at trim (tracking_probe.LinearisedPlant) in calm air.
+#: air; the NumPy model's linearisation at trim (linearised_plant.LinearisedPlant) in calm air.
 RECEIVERS = ("jsbsim", "numpy", "numpy_calm", "linear_calm")
 
 
 def receiver_factory(kind: str) -> Any:
     """The ``run_docking(receiver_plant=...)`` factory of a ``--receiver`` name (None: JSBSim)."""
-    from refuel_core.wind import CalmAir
-    from refuel_sim_node.numpy_plant import NumpyPlant
-
-    from refuel_ampc_node.tracking_probe import LinearisedPlant
-
     if kind == "jsbsim":
         return None
     if kind == "numpy":
@@ -164,9 +81,6 @@ def diagnose_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
     """One run; metrics, terminal tracking RMS and (shipped predictor) 1 s prediction RMS.
     ``steady_drogue``: the hose flies without turbulence (see the module docstring);
     ``receiver``: one of :data:`RECEIVERS`."""
-    from refuel_evaluation.metrics import compute_metrics
-    from refuel_mission.inprocess import run_docking
-
     seeded = scenario.with_seed(seed)
     hose_world = steady_drogue_scenario(seeded) if steady_drogue else None
     record = record_drogue(seeded if hose_world is None else hose_world)
@@ -199,7 +113,7 @@ def diagnose_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: per-seed table for the shipped predictor and the clairvoyant one."""
-    ap = argparse.ArgumentParser(prog="python -m refuel_ampc_node.diagnose")
+    ap = argparse.ArgumentParser(prog="python -m experiments.ampc.diagnose")
     ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--first-seed", type=int, default=1000)
     ap.add_argument("--scenario", default="default")
@@ -215,10 +129,6 @@ def main(argv: Sequence[str] | None = None) -> int:
                     metavar="NAME:=VALUE", help="scenario override, e.g. "
                     "wind.turbulence.preset:=light (repeatable)")
     args = ap.parse_args(argv)
-    from refuel_core.scenarios import load_scenario
-
-    from refuel_ampc_node.evaluate_docking import build_params, resolve_scenario_name
-
     scenario = load_scenario(resolve_scenario_name(args.scenario), tuple(args.scenario_param))
     params = build_params(None, args.param, scenario)
     modes = ["shipped", "clairvoyant"] if args.mode == "both" else [args.mode]

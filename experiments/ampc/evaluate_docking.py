@@ -1,4 +1,4 @@
-"""Docking-phase evaluation of the AMPC: ``python -m refuel_ampc_node.evaluate_docking``.
+"""Docking-phase evaluation of the AMPC: ``python -m experiments.ampc.evaluate_docking``.
 
 A thin wrapper on the shared campaign runner (``refuel montecarlo default --controllers ampc``):
 each run is :func:`refuel_mission.inprocess.run_docking` (JSBSim plant, hose-drogue, mode switch
@@ -41,19 +41,28 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
-from refuel_evaluation.campaign import RunResult, map_with_progress
-from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
-from refuel_core.frames import ned_to_tanker
-from refuel_core.params import ParameterError, load_params
-from refuel_core.scenario import ScenarioParams
-from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
-
+from refuel_ampc_node.controller import AmpcController
 from refuel_ampc_node.params import (
     NODE_NAME,
     AmpcParams,
     default_params_file,
     scenario_overrides,
 )
+from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
+from refuel_core.frames import ned_to_tanker
+from refuel_core.params import ParameterError, load_params
+from refuel_core.scenario import ScenarioParams
+from refuel_core.scenarios import embedded_scenarios, load_scenario
+from refuel_evaluation.campaign import (
+    RunResult,
+    map_with_progress,
+    markdown_table,
+    plot_campaign,
+)
+from refuel_evaluation.campaign import summarise as shared_summarise
+from refuel_evaluation.metrics import DEFAULT_WINDOW_START_S, compute_metrics
+from refuel_mission.inprocess import run_docking
+from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -104,8 +113,6 @@ class RunRecord:
 
 def resolve_scenario_name(name: str) -> str:
     """The scenario to load for ``name`` (``paper`` maps to ``default`` if not shipped)."""
-    from refuel_core.scenarios import embedded_scenarios
-
     if name == PAPER_SCENARIO and PAPER_SCENARIO not in embedded_scenarios():
         return PAPER_SCENARIO_FALLBACK
     return name
@@ -133,11 +140,6 @@ def run_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
              aircraft: ReceiverParams = RECEIVER) -> RunRecord:
     """Fly one seeded docking run in this process (the shared in-process runner); ``aircraft``
     is the receiver both the plant and the AMPC's prediction model are built from."""
-    from refuel_evaluation.metrics import compute_metrics
-    from refuel_mission.inprocess import run_docking
-
-    from refuel_ampc_node.controller import AmpcController
-
     controller = AmpcController(params, aircraft)
     result = run_docking(scenario.with_seed(seed), controller, aircraft=aircraft)
     trace = result.trace
@@ -163,8 +165,6 @@ def run_seed(scenario: ScenarioParams, params: AmpcParams, seed: int,
 def _rmse_x_against_plan(controller: object, t_s: FloatArray, rel: FloatArray,
                          crossing_t_s: float) -> float:
     """X RMSE [m] against the controller's own (gated) closure plan over the mission's window."""
-    from refuel_evaluation.metrics import DEFAULT_WINDOW_START_S
-
     profile = getattr(controller, "closure_profile", None)
     if profile is None or len(t_s) == 0:
         return math.nan
@@ -190,8 +190,6 @@ def run_campaign(scenario: ScenarioParams, params: AmpcParams, seeds: Sequence[i
 
 def summarise(records: Sequence[RunRecord]) -> dict[str, float]:
     """Campaign figures: the shared summary (success, Wilson interval, means) plus the AMPC's."""
-    from refuel_evaluation.campaign import summarise as shared_summarise
-
     shared = shared_summarise([r.result for r in records])
     ms = [r.result.metrics for r in records]
     miss = np.array([m.miss_distance_m for m in ms])
@@ -281,8 +279,6 @@ def write_outputs(records: Sequence[RunRecord], summary: dict[str, float], out: 
     """``runs.csv`` (shared columns plus the AMPC's), ``campaign.png`` (the shared miss/closure
     plot), ``docking.png`` (Y/Z error traces to the first crossing) and ``closure.png``
     (:func:`plot_closures`); returns the CSV's and docking.png's paths."""
-    from refuel_evaluation.campaign import plot_campaign
-
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "runs.csv"
     keys = list(records[0].metrics.keys()) if records else []
@@ -361,7 +357,7 @@ def plot_closures(records: Sequence[RunRecord], path: Path, scenario_name: str) 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI entry point; returns the exit status (0 even when the target is missed, 2 for a
     parameter at fault)."""
-    ap = argparse.ArgumentParser(prog="python -m refuel_ampc_node.evaluate_docking",
+    ap = argparse.ArgumentParser(prog="python -m experiments.ampc.evaluate_docking",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=50, help="number of seeds (0..N-1)")
     ap.add_argument("--first-seed", type=int, default=0)
@@ -380,8 +376,6 @@ def main(argv: Sequence[str] | None = None) -> int:
                     "propulsion.time_constant_s:=0.3 (repeatable; refuel_sim_node."
                     "aircraft_params.ReceiverParams)")
     args = ap.parse_args(argv)
-    from refuel_core.scenarios import load_scenario
-
     name = resolve_scenario_name(args.scenario)
     try:
         scenario = load_scenario(name, tuple(args.scenario_param))
@@ -398,9 +392,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     label = args.scenario if name == args.scenario else f"{args.scenario} (= {name})"
     if args.scenario_param or args.receiver_param:
         label += " with " + ", ".join([*args.scenario_param, *args.receiver_param])
-    from refuel_evaluation.campaign import markdown_table
-    from refuel_evaluation.campaign import summarise as shared_summarise
-
     print(markdown_table([shared_summarise([r.result for r in records])]))
     print(format_summary(summary, label, breakaway_reasons(records)))
     csv_path, png_path = write_outputs(records, summary, args.out, label)

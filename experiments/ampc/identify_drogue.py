@@ -1,12 +1,13 @@
 """Identify the increment-AR drogue predictor offline:
-``python -m refuel_ampc_node.identify_drogue --first-seed 1000 --seeds 8 --order 7``.
+``python -m experiments.ampc.identify_drogue --first-seed 1000 --seeds 8 --order 7``.
 
-Flies the scenario's hose-drogue alone (:func:`refuel_ampc_node.diagnose.record_drogue`; with the
-bow wave off it does not depend on the receiver) for each *tuning* seed (>= 1000; seeds 0-49 are
-the evaluation's), samples the drogue once per MPC cycle in the tanker frame, and fits
-Delta d(k+1) = sum_j b_j Delta d(k+1-j) per axis by linear least squares (Ljung, *System
-Identification*, 2nd ed., §7.3, the ARX least-squares estimate). Prints the YAML lines for
-config/ampc_node.yaml and the held-out RMS prediction error at 0.5 / 1 / 2 s on ``--test-seeds``
+Flies the scenario's hose-drogue alone (:func:`experiments.ampc.drogue_record.record_drogue`;
+with the bow wave off it does not depend on the receiver) for each *tuning* seed (>= 1000;
+seeds 0-49 are the evaluation's), samples the drogue once per MPC cycle in the tanker frame,
+and fits Delta d(k+1) = sum_j b_j Delta d(k+1-j) per axis by linear least squares (Ljung,
+*System Identification*, 2nd ed., §7.3, the ARX least-squares estimate). Prints the YAML lines
+for ``src/refuel_ampc_node/config/ampc_node.yaml`` (nothing is written: pasting them there is a
+manual step) and the held-out RMS prediction error at 0.5 / 1 / 2 s on ``--test-seeds``
 further seeds.
 """
 
@@ -18,16 +19,17 @@ from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
-from refuel_core.frames import ned_to_tanker
-from refuel_core.scenario import ScenarioParams
-
 from refuel_ampc_node.params import AmpcParams
 from refuel_ampc_node.reference import DroguePredictor, IncrementArDroguePredictor
+from refuel_core.frames import ned_to_tanker
+from refuel_core.scenario import ScenarioParams
+from refuel_core.scenarios import load_scenario
+
+from experiments.ampc.drogue_record import record_drogue
+from experiments.ampc.seeds import MIN_TUNING_SEED, refuses_evaluation_seeds
 
 FloatArray = npt.NDArray[np.float64]
 
-#: First tuning seed: seeds 0-49 are the evaluation's, so no identification or tuning uses them.
-MIN_TUNING_SEED = 1000
 #: Samples skipped at the start of each record [s]: the hose settles from its initial shape.
 SETTLE_S = 2.0
 #: Look-ahead times at which the held-out error is reported [s].
@@ -39,8 +41,6 @@ UNBOUNDED_EXCURSION_M = 1e6
 def sampled_positions(scenario: ScenarioParams, seed: int, dt_s: float) -> FloatArray:
     """Drogue positions (N, 3) [m] in the tanker frame, every ``dt_s``, relative to its start
     moving at the mean velocity (the controller's nominal station up to a constant)."""
-    from refuel_ampc_node.diagnose import record_drogue
-
     rec = record_drogue(scenario.with_seed(seed))
     stride = max(1, round(dt_s / scenario.control_period_s))
     t = rec.t_s[::stride]
@@ -49,15 +49,6 @@ def sampled_positions(scenario: ScenarioParams, seed: int, dt_s: float) -> Float
     rel = pos - pos[0] - np.outer(t - t[0], v_mean)
     keep = t - t[0] >= SETTLE_S
     return ned_to_tanker(rel[keep], scenario.tanker_track_rad)
-
-
-def refuses_evaluation_seeds(first_seed: int) -> bool:
-    """True (and a line on stderr) when a tuning command would start below MIN_TUNING_SEED."""
-    if first_seed < MIN_TUNING_SEED:
-        print(f"use tuning seeds >= {MIN_TUNING_SEED} (0-49 are the evaluation's)",
-              file=sys.stderr)
-        return True
-    return False
 
 
 def fit_increment_ar(records: Sequence[FloatArray], order: int) -> FloatArray:
@@ -94,17 +85,15 @@ def heldout_rms(records: Sequence[FloatArray], coeffs: FloatArray, dt_s: float,
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: fit on tuning seeds, print YAML lines and the held-out errors."""
-    ap = argparse.ArgumentParser(prog="python -m refuel_ampc_node.identify_drogue")
+    ap = argparse.ArgumentParser(prog="python -m experiments.ampc.identify_drogue")
     ap.add_argument("--scenario", default="default")
-    ap.add_argument("--first-seed", type=int, default=1000)
+    ap.add_argument("--first-seed", type=int, default=MIN_TUNING_SEED)
     ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--test-seeds", type=int, default=8)
     ap.add_argument("--order", type=int, default=7)
     args = ap.parse_args(argv)
     if refuses_evaluation_seeds(args.first_seed):
         return 2
-    from refuel_core.scenarios import load_scenario
-
     scenario = load_scenario(args.scenario)
     p = AmpcParams()
     fit = [sampled_positions(scenario, s, p.dt_s)

@@ -1,7 +1,7 @@
-"""Receiver sensitivity study of the AMPC's docking: ``python -m refuel_ampc_node.sensitivity``.
+"""Receiver sensitivity study of the AMPC's docking: ``python -m experiments.ampc.sensitivity``.
 
 One receiver parameter is swept over a list of values; at each value the same seeds of the same
-scenario are flown by :func:`refuel_ampc_node.evaluate_docking.run_campaign` with the plant and
+scenario are flown by :func:`experiments.ampc.evaluate_docking.run_campaign` with the plant and
 the AMPC's prediction model both built from the varied receiver (the controller knows the
 aircraft it flies, as with the shipped one). The question it answers is what limits docking:
 whether a failure mode is the controller's or the airframe's. The shipped study sweeps the
@@ -29,8 +29,9 @@ from pathlib import Path
 
 from refuel_core.constants import CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
 from refuel_core.params import ParameterError
+from refuel_core.scenarios import load_scenario
 
-from refuel_ampc_node.evaluate_docking import (
+from experiments.ampc.evaluate_docking import (
     DEFAULT_WORKERS,
     PAPER_SCENARIO,
     build_params,
@@ -117,7 +118,7 @@ def plot_points(points: Sequence[SensitivityPoint], parameter: str, path: Path,
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI entry point; 0 when the study ran, 2 for a parameter or value at fault."""
-    ap = argparse.ArgumentParser(prog="python -m refuel_ampc_node.sensitivity",
+    ap = argparse.ArgumentParser(prog="python -m experiments.ampc.sensitivity",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--parameter", default=DEFAULT_PARAMETER,
                     help="receiver parameter to sweep, group.name (ReceiverParams)")
@@ -131,8 +132,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
                     help="AMPC parameter override (repeatable)")
     args = ap.parse_args(argv)
-    from refuel_core.scenarios import load_scenario
-
     try:
         values = parse_values(args.values)
         scenario = load_scenario(resolve_scenario_name(args.scenario), ())

@@ -1,9 +1,9 @@
 """How well the AMPC tracks a known swinging target, and why it loses it:
-``python -m refuel_ampc_node.tracking_probe --lateral-m 1.5 --vertical-m 1.0 --plant numpy``.
+``python -m experiments.ampc.tracking_probe --lateral-m 1.5 --vertical-m 1.0 --plant numpy``.
 
 A controlled experiment, never the shipped loop: calm air, a target that swings sinusoidally
-at the paper-scenario drogue's frequencies (lateral 0.22 Hz, vertical 0.31 Hz; package README)
-while moving at the receiver's trim ground velocity 10 m ahead of the probe, a *clairvoyant*
+at the paper-scenario drogue's frequencies (lateral 0.22 Hz, vertical 0.31 Hz; README) while
+moving at the receiver's trim ground velocity 10 m ahead of the probe, a *clairvoyant*
 predictor (the controller is told the target's exact future: no predictor error), and the
 closure held back (the closure gate never opens), so the run measures tracking alone. The
 plant is one of
@@ -24,18 +24,18 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from refuel_ampc_node.params import AmpcParams, load_ampc_params
 from refuel_core.frames import ned_to_tanker
-from refuel_core.records import ActuatorCommand, AircraftState, DrogueState
+from refuel_core.records import ActuatorCommand, DrogueState
 from refuel_sim_node.jsbsim_plant import JSBSimPlant, PlantParams
 from refuel_sim_node.numpy_plant import NumpyPlant
-from refuel_sim_node.rigid_body_model import StateIndex
 
-from refuel_ampc_node.diagnose import ClairvoyantPredictor, DiagnosticController, DrogueRecord
-from refuel_ampc_node.params import AmpcParams, load_ampc_params
+from experiments.ampc.clairvoyant import ClairvoyantPredictor, DiagnosticController
+from experiments.ampc.drogue_record import DrogueRecord
+from experiments.ampc.linearised_plant import LinearisedPlant
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -51,37 +51,6 @@ SCORE_FROM_S = 10.0
 DIVERGED_M = 10.0
 #: Plants of the experiment.
 PLANTS = ("jsbsim", "numpy", "linear")
-
-
-class LinearisedPlant(NumpyPlant):
-    """The NumPy receiver with its dynamics replaced by their linearisation at the trim it
-    starts from: x_dot = f(x_t, u_t) + A (x - x_t) + B (u - u_t), with A's position columns
-    zero (in calm air position does not act on the dynamics), integrated by the same RK4 and
-    actuators as :class:`NumpyPlant`. A diagnostic plant."""
-
-    def reset(self, initial: Any = None, t0_s: float = 0.0) -> AircraftState:
-        """Trim as :class:`NumpyPlant` does, then freeze the linearisation there."""
-        state = super().reset(initial, t0_s)
-        x_t = self.x.copy()
-        u_t = np.array([self.trim.elevator_rad, 0.0, 0.0, self.trim.throttle])
-        lin = self.model.linearize(x_t, u_t, np.zeros(3))
-        a = np.array(lin.a)
-        a[:, [StateIndex.NORTH, StateIndex.EAST, StateIndex.DOWN]] = 0.0
-        b = np.array(lin.b)
-        f_t = np.array(lin.xdot)
-
-        def step_rk4(x: FloatArray, u: FloatArray, dt_s: float, *_: object) -> FloatArray:
-            def f(z: FloatArray) -> FloatArray:
-                return np.asarray(f_t + a @ (z - x_t) + b @ (np.asarray(u) - u_t))
-
-            k1 = f(x)
-            k2 = f(x + 0.5 * dt_s * k1)
-            k3 = f(x + 0.5 * dt_s * k2)
-            k4 = f(x + dt_s * k3)
-            return np.asarray(x + dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
-
-        self.model.step_rk4 = step_rk4  # type: ignore[method-assign, assignment]
-        return state
 
 
 def _plant(kind: str) -> JSBSimPlant | NumpyPlant:
@@ -143,7 +112,7 @@ def probe(params: AmpcParams, plant_kind: str, lateral_m: float, vertical_m: flo
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: one probe run, printed as name = value lines."""
-    ap = argparse.ArgumentParser(prog="python -m refuel_ampc_node.tracking_probe",
+    ap = argparse.ArgumentParser(prog="python -m experiments.ampc.tracking_probe",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--lateral-m", type=float, default=1.0, help="lateral amplitude [m]")
     ap.add_argument("--vertical-m", type=float, default=0.0, help="vertical amplitude [m]")

@@ -1,5 +1,5 @@
 """Random search over the AMPC's weights on tuning seeds:
-``python -m refuel_ampc_node.tune --draws 80 --seeds 24 --out DIR``.
+``python -m experiments.ampc.tune --draws 80 --seeds 24 --out DIR``.
 
 Each draw samples every parameter of :data:`SEARCH_SPACE` (log-uniform between its bounds, or a
 coin for a switch) from ``numpy.random.default_rng(--rng-seed)``, flies the docking phase of the
@@ -28,8 +28,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from refuel_ampc_node.params import AmpcParams
+from refuel_core.scenarios import load_scenario
+from refuel_evaluation.campaign import map_with_progress
 
-from refuel_ampc_node.identify_drogue import MIN_TUNING_SEED, refuses_evaluation_seeds
+from experiments.ampc.evaluate_docking import build_params, resolve_scenario_name, run_seed
+from experiments.ampc.seeds import MIN_TUNING_SEED, refuses_evaluation_seeds
 
 #: Weight of a breakaway against a success in the score.
 BREAKAWAY_PENALTY = 0.5
@@ -116,10 +120,6 @@ def score(successes: int, breakaways: int) -> float:
 
 def _fly(args: tuple[str, list[str], int]) -> tuple[bool, bool, float]:
     """(success, breakaway, miss [m]) of one seed with the given overrides."""
-    from refuel_core.scenarios import load_scenario
-
-    from refuel_ampc_node.evaluate_docking import build_params, resolve_scenario_name, run_seed
-
     scenario_name, overrides, seed = args
     scenario = load_scenario(resolve_scenario_name(scenario_name))
     params = build_params(None, overrides, scenario)
@@ -130,8 +130,6 @@ def _fly(args: tuple[str, list[str], int]) -> tuple[bool, bool, float]:
 def evaluate(scenario: str, overrides: list[str], seeds: Sequence[int],
              workers: int) -> tuple[int, int, float]:
     """(successes, breakaways, median miss [m]) over ``seeds``."""
-    from refuel_evaluation.campaign import map_with_progress
-
     jobs = [(scenario, overrides, int(s)) for s in seeds]
     rows = map_with_progress(_fly, jobs, workers, "tune", False)
     misses = [r[2] for r in rows if math.isfinite(r[2])]
@@ -141,7 +139,7 @@ def evaluate(scenario: str, overrides: list[str], seeds: Sequence[int],
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: random search, then confirmation of the best draws on fresh tuning seeds."""
-    ap = argparse.ArgumentParser(prog="python -m refuel_ampc_node.tune",
+    ap = argparse.ArgumentParser(prog="python -m experiments.ampc.tune",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--draws", type=int, default=80)
     ap.add_argument("--seeds", type=int, default=24)
@@ -160,8 +158,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if refuses_evaluation_seeds(args.first_seed):
         return 2
-    from refuel_ampc_node.params import AmpcParams
-
     shipped = AmpcParams()
     base = {name: [float(v) for v in getattr(shipped, name)]
             for name in ("q_position", "q_velocity", "q_body", "r_increment",

@@ -23,7 +23,8 @@ setup(
     include_package_data=True,
     install_requires=["setuptools"],
     zip_safe=False,
-    description="Adaptive MPC docking controller: Jacobian linearisation, incremental disturbance observer, constrained QP",
+    description=("Adaptive MPC docking controller: Jacobian linearisation, incremental "
+                 "disturbance observer, constrained QP"),
     license="Apache-2.0",
     entry_points={"console_scripts": ['ampc_node = refuel_ampc_node.node:main']},
 )

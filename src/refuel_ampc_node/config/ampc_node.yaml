@@ -1,5 +1,6 @@
 # Adaptive MPC docking controller (refuel_ampc_node). Units in the names; refuel_ampc_node/params.py
-# describes every parameter and its bounds; the package README says how these values were chosen.
+# describes every parameter and its bounds; "(README)" below is the package README's design notes,
+# and experiments/ampc/README.md holds the tuning runs that chose these values.
 # Surface/throttle limits, trim and the probe tip come from the receiver's parameter source
 # (refuel_sim_node.aircraft_params), never from this file.
 ampc_node:

@@ -4,10 +4,10 @@ The AMPC's drogue predictor works on the drogue's position increments between MP
 its coordinated-bank reference on their second differences, so white position noise reaches
 the reference amplified: unfiltered, the ``modest`` relative navigation (2 cm, 5 cm/s, one
 period late) left the shipped loop docking 0 of 100 runs, and 2 cm of position noise alone 1 of
-10, while 5 cm/s of velocity noise alone still docked 8 of 10 (package README, "Sensing"). So
-the position is carried with the measured velocity from tick to tick and pulled towards each
-measurement by a gain alpha (W. T. Higgins, "A comparison of complementary and Kalman
-filtering", IEEE Trans. Aerosp. Electron. Syst. 11(3), 1975):
+10, while 5 cm/s of velocity noise alone still docked 8 of 10 (experiments/ampc/README.md,
+"Sensing"). So the position is carried with the measured velocity from tick to tick and
+pulled towards each measurement by a gain alpha (W. T. Higgins, "A comparison of complementary
+and Kalman filtering", IEEE Trans. Aerosp. Electron. Syst. 11(3), 1975):
 
     p_pred = p_hat(k-1) + (t_k - t_{k-1}) (v(k) + v(k-1)) / 2,
     p_hat(k) = p_pred + alpha (p_meas(k) - p_pred).

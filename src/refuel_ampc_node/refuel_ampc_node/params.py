@@ -34,7 +34,7 @@ NODE_NAME = "ampc_node"
 #: of margin below it and 0.7 m/s above, because the drogue's own fore-aft motion in the paper
 #: scenario (about 0.3-0.4 m/s RMS relative to the tanker) adds to the closure seen at the
 #: capture plane, mostly upwards when the receiver has fallen behind its plan; 1.0 m/s gave more
-#: "closure too fast" outcomes in the tuning runs (refuel_ampc_node README).
+#: "closure too fast" outcomes in the tuning runs (experiments/ampc/README.md).
 DEFAULT_CLOSURE_SPEED_MPS = 0.8
 
 #: Iteration cap of the QP: Clarabel converges in 8-14 iterations on these problems (benchmark
@@ -45,7 +45,7 @@ DEFAULT_SOLVER_MAX_ITERATIONS = 50
 DEFAULT_SOLVER_TIME_LIMIT_S = 1.0
 
 #: Increment-AR(7) drogue model per tanker axis, identified by ``python -m
-#: refuel_ampc_node.identify_drogue --first-seed 1000 --seeds 8 --order 7`` (paper scenario,
+#: experiments.ampc.identify_drogue --first-seed 1000 --seeds 8 --order 7`` (paper scenario,
 #: MPC period 0.1 s; held-out seeds 1008-1015: RMS 0.26 m lateral / 0.49 m vertical at 1 s).
 INCREMENT_AR_X = (2.96013, -3.77119, 2.83608, -1.53301, 0.68742, -0.23528, 0.02727)
 INCREMENT_AR_Y = (2.72621, -2.78266, 1.41404, -0.52916, 0.18115, 0.03404, -0.05571)
@@ -87,7 +87,7 @@ class AmpcParams:
         "so that its weight penalises sideslip rather than inertial lateral velocity in gusts")
     relinearise: bool = param(
         True, "linearise at the current state every cycle (paper §4.1); false: keep the trim "
-        "model in calm air (an LTI MPC, for diagnostics: tracking_probe)")
+        "model in calm air (an LTI MPC, for diagnostics: experiments.ampc.tracking_probe)")
     ltv_points: int = param(
         0, "extra linearisation points along the horizon (0: the paper's one model per cycle); "
         "the previous plan, rolled out on this cycle's model, gives the states (README "
@@ -145,11 +145,12 @@ class AmpcParams:
         "(refuel_ampc_node.reference)",
         choices=["increment_ar", "wind_arx", "ar", "velocity"])
     drogue_wind_arx_file: str = param(
-        "", "wind_arx coefficients (.npz of refuel_ampc_node.wind_predictor); empty: the "
-        "packaged ones (paper scenario, tuning seeds 1100-1139)")
+        "", "wind_arx coefficients (.npz in refuel_ampc_node.wind_predictor's format, as "
+        "experiments.ampc.identify_wind_arx writes it); empty: the packaged ones (paper "
+        "scenario, tuning seeds 1100-1139)")
     drogue_increment_ar_x: tuple[float, ...] = param(
         list(INCREMENT_AR_X), "increment-AR coefficients b_1..b_p of the drogue's tanker X "
-        "(identify_drogue; paper scenario, tuning seeds 1000-1007)")
+        "(experiments.ampc.identify_drogue; paper scenario, tuning seeds 1000-1007)")
     drogue_increment_ar_y: tuple[float, ...] = param(
         list(INCREMENT_AR_Y), "increment-AR coefficients b_1..b_p of the drogue's tanker Y")
     drogue_increment_ar_z: tuple[float, ...] = param(

@@ -37,15 +37,15 @@ Drogue predictors (stated, DESIGN §4 "from a stated drogue predictor"):
   shipped YAML uses ``wind_arx``, :mod:`refuel_ampc_node.wind_predictor`): per tanker axis, a
   *fixed* autoregressive model of the drogue's position increments sampled once per MPC cycle,
   Delta d(k+1) = sum_{j=1..p} b_j Delta d(k+1-j), identified offline by least squares on drogue
-  trajectories of tuning seeds (>= 1000) of the paper scenario
-  (:mod:`refuel_ampc_node.identify_drogue`; coefficients in config/ampc_node.yaml). Modelling
+  trajectories of tuning seeds (>= 1000) of the paper scenario (the study
+  ``python -m experiments.ampc.identify_drogue``; coefficients in config/ampc_node.yaml). Modelling
   increments imposes the unit root of a position, so the prediction does not depend on where
   the position is measured from. Prediction is one matrix product per axis with precomputed
   companion-matrix powers. Measured on 8 held-out tuning seeds (1008-1015, 10 Hz), order 7:
   RMS error of the lateral position 0.06 / 0.26 / 0.74 m at 0.5 / 1 / 2 s ahead, vertical
   0.13 / 0.49 / 0.90 m; in the closed loop the online AR-RLS above, restarted at every
   handover, reached only 0.80 m (lateral) and 0.86 m (vertical) at 1 s (seeds 1000-1007,
-  ``python -m refuel_ampc_node.diagnose``) because its fit starts from nothing at the handover.
+  ``python -m experiments.ampc.diagnose``) because its fit starts from nothing at the handover.
   The best linear predictor found offline (a direct least-squares fit per horizon on 30 past
   positions) is 0.20 / 0.38 m at 1 s: the rest is turbulence that no predictor of the drogue
   alone can know.

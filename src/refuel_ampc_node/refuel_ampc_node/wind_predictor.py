@@ -1,11 +1,12 @@
 """Drogue predictor that also reads the receiver's measured wind (``drogue_predictor:
-wind_arx``), and its identification: ``python -m refuel_ampc_node.wind_predictor --out FILE``.
+wind_arx``): the coefficient file's format (:class:`WindArxModel`) and the controller-facing
+predictor (:class:`WindArxDroguePredictor`).
 
 Why: the turbulence is a frozen field in the air mass (DESIGN §3), so the gust that swings the
 hose now is the gust the receiver, metres behind, measures a few hundredths of a second later.
 A predictor of the drogue from its own past alone cannot know the gust that drives it; one that
 is also told the receiver's wind can. On held-out records its 1 s error drops from 0.26 / 0.49 m
-(lateral / vertical, the increment-AR) to about 0.19 / 0.24 m (package README).
+(lateral / vertical, the increment-AR) to about 0.19 / 0.24 m.
 
 Model (a direct multi-step ARX, one least-squares fit per look-ahead: Ljung, *System
 Identification*, 2nd ed., §7.3; direct rather than iterated because the errors of an iterated
@@ -16,28 +17,23 @@ station and w(k) the receiver's measured wind, both in the tanker frame,
     phi(k) = [dd(k), ..., dd(k-m_d+1), dw(k), ..., dw(k-m_w+1), 1],
     dd(k) = d(k) - d(k-1),   dw(k) = w(k) - w(k-1),
 
-fitted by ridge-regularised least squares over the three axes jointly (121 regressors for
-m_d = 30, m_w = 10). Velocities over the horizon are central differences of the predicted
-positions. The wind enters through its increments, so a steady wind (a crosswind, another
-wake, calm air) shifts nothing: on held-out records the increments predict as well as the
-absolute wind at 0.5-1 s (1 s: 0.188 / 0.236 m against 0.187 / 0.240 m) and a little worse at
-2 s (0.67 / 0.75 m against 0.62 / 0.73 m). Until the history is full the predictor answers
-with its fallback (the increment-AR predictor), so a cold start is no worse than the first
-configuration's predictor.
+(121 regressors for m_d = 30, m_w = 10). Velocities over the horizon are central differences of
+the predicted positions. The wind enters through its increments, so a steady wind (a
+crosswind, another wake, calm air) shifts nothing. Until the history is full the predictor
+answers with its fallback (the increment-AR predictor), so a cold start is no worse than that
+predictor.
 
-Identification data: the scenario's hose-drogue flown alone (with the bow wave off it does not
-depend on the receiver) on tuning seeds, with the wind sampled from the scenario's own field at
-the receiver's centre of gravity on a docking-like approach (probe tip 0-10 m behind the drogue,
-CG 4.8 m behind the tip: :data:`PROBE_ARM_M`), wake included, exactly what ``wind_ned_mps`` of
-the receiver's state reports in flight.
+The packaged coefficients (:data:`DEFAULT_FILE`, with a ``.json`` beside it naming the seeds
+and the held-out errors) were identified offline on tuning seeds 1100-1139 of the paper
+scenario. The identification is a study, not part of this package:
+``python -m experiments.ampc.identify_wind_arx --out DIR`` from the repository root
+(``experiments/ampc/README.md``); it writes to ``DIR`` and replaces the packaged file only when
+asked to (``--install``).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
-import sys
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -45,8 +41,6 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
-from refuel_core.frames import ned_to_tanker, tanker_to_ned
-from refuel_core.scenario import ScenarioParams
 
 from refuel_ampc_node.reference import IncrementArDroguePredictor
 
@@ -54,21 +48,6 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Packaged coefficients (identified on tuning seeds 1100-1139 of the paper scenario).
 DEFAULT_FILE = Path(__file__).with_name("predictor_data") / "drogue_wind_arx.npz"
-#: Drogue increments and wind samples in the regressor.
-DEFAULT_INCREMENTS = 30
-DEFAULT_WIND_SAMPLES = 10
-#: Ridge weight relative to the mean diagonal of the normal matrix.
-RIDGE = 1e-6
-#: Probe tip ahead of the CG along the body axis [m] (refuel_sim_node.aircraft_params Geometry).
-PROBE_ARM_M = 4.8
-#: The identification approach: tip distance behind the drogue swings over [0, 2 A] [m] with
-#: period PERIOD_S [s] (a docking phase covers 10 m to 0).
-APPROACH_HALF_RANGE_M = 5.0
-APPROACH_PERIOD_S = 40.0
-#: Record start skipped while the hose settles [s].
-SETTLE_S = 2.0
-#: Look-ahead times of the held-out report [s].
-CHECK_HORIZONS_S = (0.5, 1.0, 2.0)
 
 
 @dataclass(frozen=True)
@@ -121,26 +100,6 @@ def regressor(increments: Sequence[FloatArray] | FloatArray,
     (m_w, 3)."""
     return np.concatenate([np.asarray(increments)[::-1].reshape(-1),
                            np.asarray(wind_increments)[::-1].reshape(-1), [1.0]])
-
-
-def fit(records: Sequence[tuple[FloatArray, FloatArray]], np_steps: int, dt_s: float,
-        increments: int = DEFAULT_INCREMENTS,
-        wind_samples: int = DEFAULT_WIND_SAMPLES) -> WindArxModel:
-    """Least-squares model from records of (positions (N, 3), winds (N, 3)), tanker frame."""
-    rows, targets = [], []
-    lag = max(increments, wind_samples)
-    for pos, wind in records:
-        inc = np.diff(pos, axis=0)  # inc[k-1] = d(k) - d(k-1)
-        winc = np.diff(wind, axis=0)
-        for k in range(lag, len(pos) - np_steps):
-            rows.append(regressor(inc[k - increments:k], winc[k - wind_samples:k]))
-            targets.append((pos[k + 1:k + 1 + np_steps] - pos[k]).reshape(-1))
-    phi = np.array(rows)
-    y = np.array(targets)
-    normal = phi.T @ phi
-    normal += RIDGE * float(np.mean(np.diag(normal))) * np.eye(normal.shape[0])
-    theta = np.linalg.solve(normal, phi.T @ y)
-    return WindArxModel(theta, increments, wind_samples, dt_s)
 
 
 class WindArxDroguePredictor:
@@ -210,92 +169,3 @@ class WindArxDroguePredictor:
         vel[:-1] = (track[2:] - track[:-2]) / (2.0 * self.dt_s)
         vel[-1] = (track[-1] - track[-2]) / self.dt_s
         return pos, vel
-
-
-def identification_record(scenario: ScenarioParams, seed: int,
-                          dt_s: float) -> tuple[FloatArray, FloatArray]:
-    """(positions (N, 3), winds (N, 3)) every ``dt_s``, tanker frame: the hose-drogue flown
-    alone, the wind sampled at a receiver CG on the identification approach."""
-    from refuel_core.wind.field import build_wind_field
-
-    from refuel_ampc_node.diagnose import record_drogue
-
-    seeded = scenario.with_seed(seed)
-    rec = record_drogue(seeded)
-    field = build_wind_field(seeded.wind, seeded.tanker())
-    stride = max(1, round(dt_s / seeded.control_period_s))
-    t = rec.t_s[::stride]
-    pos = rec.pos_ned_m[::stride]
-    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi)
-    behind = (APPROACH_HALF_RANGE_M * (1.0 + np.cos(2.0 * math.pi * t / APPROACH_PERIOD_S
-                                                     + phase)) + PROBE_ARM_M)
-    offsets = np.column_stack([-behind, np.zeros_like(behind), np.zeros_like(behind)])
-    cg = pos + tanker_to_ned(offsets, seeded.tanker_track_rad)
-    wind = np.array([field.velocity_ned_mps(cg[i:i + 1], float(t[i]))[0]
-                     for i in range(len(t))])
-    v_mean = (pos[-1] - pos[0]) / (t[-1] - t[0])
-    rel = pos - pos[0] - np.outer(t - t[0], v_mean)
-    keep = t - t[0] >= SETTLE_S
-    track = seeded.tanker_track_rad
-    return ned_to_tanker(rel[keep], track), ned_to_tanker(wind[keep], track)
-
-
-def heldout_rms(model: WindArxModel, records: Sequence[tuple[FloatArray, FloatArray]],
-                ) -> FloatArray:
-    """RMS error (len(CHECK_HORIZONS_S), 3) [m] of the model on held-out records."""
-    steps = [round(h / model.dt_s) - 1 for h in CHECK_HORIZONS_S]
-    lag = max(model.increments, model.wind_samples)
-    errs = []
-    for pos, wind in records:
-        inc = np.diff(pos, axis=0)
-        winc = np.diff(wind, axis=0)
-        for k in range(lag, len(pos) - model.np_steps):
-            phi = regressor(inc[k - model.increments:k], winc[k - model.wind_samples:k])
-            disp = (phi @ model.theta).reshape(-1, 3)
-            errs.append([disp[s] - (pos[k + 1 + s] - pos[k]) for s in steps])
-    return np.asarray(np.sqrt(np.mean(np.square(np.array(errs)), axis=0)))
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """CLI: identify on tuning seeds, print held-out errors, write the model."""
-    ap = argparse.ArgumentParser(prog="python -m refuel_ampc_node.wind_predictor",
-                                 description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenario", default="default")
-    ap.add_argument("--first-seed", type=int, default=1100)
-    ap.add_argument("--seeds", type=int, default=40)
-    ap.add_argument("--test-seeds", type=int, default=8)
-    ap.add_argument("--out", type=Path, default=DEFAULT_FILE)
-    args = ap.parse_args(argv)
-    from refuel_ampc_node.identify_drogue import refuses_evaluation_seeds
-
-    if refuses_evaluation_seeds(args.first_seed):
-        return 2
-    from refuel_core.scenarios import load_scenario
-
-    from refuel_ampc_node.params import AmpcParams
-
-    scenario = load_scenario(args.scenario)
-    p = AmpcParams()
-    fit_seeds = range(args.first_seed, args.first_seed + args.seeds)
-    test_seeds = range(fit_seeds.stop, fit_seeds.stop + args.test_seeds)
-    fit_recs = [identification_record(scenario, s, p.dt_s) for s in fit_seeds]
-    test_recs = [identification_record(scenario, s, p.dt_s) for s in test_seeds]
-    model = fit(fit_recs, p.np_steps, p.dt_s)
-    rms = heldout_rms(model, test_recs)
-    table = {f"{h:.1f}s": {"x_m": float(r[0]), "y_m": float(r[1]), "z_m": float(r[2])}
-             for h, r in zip(CHECK_HORIZONS_S, rms, strict=True)}
-    for h, r in zip(CHECK_HORIZONS_S, rms, strict=True):
-        print(f"held-out RMS at {h:.1f} s: X {r[0]:.3f}  Y {r[1]:.3f}  Z {r[2]:.3f} m")
-    model.save(args.out, {
-        "scenario": args.scenario, "fit_seeds": [fit_seeds.start, fit_seeds.stop - 1],
-        "test_seeds": [test_seeds.start, test_seeds.stop - 1], "heldout_rms": table,
-        "increments": model.increments, "wind_samples": model.wind_samples,
-        "dt_s": model.dt_s, "np_steps": model.np_steps,
-        "command": "python -m refuel_ampc_node.wind_predictor " + " ".join(argv or sys.argv[1:]),
-    })
-    print(f"wrote {args.out}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -56,22 +56,3 @@ def test_reset_starts_at_the_measurement_and_bad_gains_are_refused() -> None:
     for bad in (0.0, -0.1, 1.5, math.nan):
         with pytest.raises(ValueError, match="gain"):
             DrogueFilter(bad)
-
-
-def test_the_filter_makes_the_modest_sensing_flyable() -> None:
-    """Tuning seed 1001 under the modest relative navigation (2 cm, 5 cm/s, one period late):
-    the raw measurement (gain 1) leaves the probe wandering (no docking), the shipped filter
-    docks. The runners tell the AMPC its drogue is measured from the scenario."""
-    from refuel_ampc_node.evaluate_docking import build_params, run_seed
-    from refuel_bringup.scenarios import load_scenario
-    from refuel_core.constants import CAPTURE_RADIUS_M
-
-    scenario = load_scenario("paper", ("sensing.preset:=modest",))
-    shipped = build_params(None, (), scenario)
-    assert shipped.drogue_measured and shipped.drogue_filter_gain < 1.0
-    raw = run_seed(scenario, build_params(None, ("drogue_filter_gain:=1.0",), scenario), 1001)
-    filtered = run_seed(scenario, shipped, 1001)
-    assert not raw.result.metrics.success
-    m = filtered.result.metrics
-    assert m.success and m.miss_distance_m <= CAPTURE_RADIUS_M
-    assert m.rmse_y_m < raw.result.metrics.rmse_y_m

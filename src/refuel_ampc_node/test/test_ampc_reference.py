@@ -1,7 +1,7 @@
 """The AMPC's reference: the AR-RLS drogue predictor (learns an oscillation, falls back when it
-cannot be trusted), the fixed increment-AR predictor (exact on its own process, identified back
-from a simulated one, validated parameters), the velocity predictor's formulas and the gated
-closure plan."""
+cannot be trusted), the fixed increment-AR predictor (exact on its own process, validated
+parameters; its identification: tests/test_experiments_ampc_identify.py), the velocity
+predictor's formulas and the gated closure plan."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import math
 import numpy as np
 import numpy.typing as npt
 import pytest
-from refuel_ampc_node.identify_drogue import fit_increment_ar, heldout_rms
 from refuel_ampc_node.params import AmpcParams
 from refuel_ampc_node.reference import (
     ArDroguePredictor,
@@ -247,26 +246,6 @@ def test_increment_ar_falls_back_until_it_has_p_plus_one_samples() -> None:
     pred.observe(np.full(3, 0.2), np.ones(3))
     pred.predict(np.full(3, 0.2), HORIZON)
     assert pred.fallback_predictions == 2
-
-
-def test_identification_recovers_the_coefficients_of_a_simulated_process() -> None:
-    """Least squares on a seeded AR process of the increments recovers its coefficients and its
-    held-out 1 s prediction beats holding the last position."""
-    rng = np.random.default_rng(11)
-    # Increments oscillating at 0.2 Hz with pole radius 0.98 (a lightly damped hose mode).
-    true_b = np.array([2 * 0.98 * math.cos(2 * math.pi * 0.2 * DT), -0.98**2])
-    records = []
-    for _ in range(4):
-        inc = np.zeros((400, 3))
-        for k in range(2, 400):
-            inc[k] = true_b[0] * inc[k - 1] + true_b[1] * inc[k - 2] + rng.normal(0, 0.02, 3)
-        records.append(np.cumsum(inc, axis=0))
-    coeffs = fit_increment_ar(records[:3], order=2)
-    np.testing.assert_allclose(coeffs, np.array([true_b] * 3), atol=0.05)
-    rms = heldout_rms(records[3:], coeffs, DT, len(HORIZON))
-    test = records[3]
-    hold_1s = np.sqrt(np.mean((test[10:] - test[:-10]) ** 2, axis=0))
-    assert np.all(rms[1] < 0.5 * hold_1s)
 
 
 def test_shipped_increment_ar_coefficients_are_stable_and_validated() -> None:
