@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from refuel_bringup.evaluation import (
+from refuel_evaluation.metrics import (
     RunTrace,
     compute_metrics,
     docking_phase,
