@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import yaml
 
-from refuel_bringup.cli import EXIT_FAILURE, EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import EXIT_FAILURE, EXIT_USAGE, CliError
 
 if TYPE_CHECKING:
     from refuel_bringup.orchestration.launch_file import LaunchDescription

@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from refuel_bringup.cli import EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import EXIT_USAGE, CliError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
