@@ -6,10 +6,9 @@ from __future__ import annotations
 import math
 
 import pytest
-
-from refuel_bringup.evaluation import wilson_interval
-from refuel_bringup.montecarlo import markdown_table, run_campaign, summarise
-from refuel_bringup.scenarios import load_scenario
+from refuel_core.scenarios import load_scenario
+from refuel_evaluation.campaign import markdown_table, run_campaign, summarise
+from refuel_evaluation.metrics import wilson_interval
 
 SHORT = ("time_limit_s:=2.0",)
 
@@ -38,4 +37,4 @@ def test_wilson_interval_against_hand_values() -> None:
     assert lo == pytest.approx(0.9300, abs=5e-4) and hi == pytest.approx(0.9945, abs=5e-4)
     lo, hi = wilson_interval(0, 10)
     assert lo == 0.0 and hi == pytest.approx(0.2775, abs=5e-4)
-    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+    assert wilson_interval(0, 0) == (0.0, 1.0)

@@ -20,7 +20,10 @@ setup(
     install_requires=["setuptools"],
     tests_require=["pytest"],
     zip_safe=False,
-    description="Mode switch (the runtime-assurance monitor), mission plan, controller registry and the in-process runner",
+    description=(
+        "Mode switch (the runtime-assurance monitor), mission plan, controller registry and the"
+        " in-process runner"
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -19,7 +19,13 @@ from refuel_core.params import ParameterError
 from refuel_core.scenario import SCENARIO_SECTION, MissionPhase, ScenarioParams, load_scenario_file
 from refuel_drogue_node.node import MEASURED_TOPIC
 from refuel_mission.plan import plan_mission
-from refuel_mission.registry import AMPC_NAME, BASELINE_NAMES, ControllerError, resolve_factory
+from refuel_mission.registry import (
+    AMPC_NAME,
+    BASELINE_NAMES,
+    ControllerError,
+    docking_source,
+    resolve_factory,
+)
 
 from refuel_bringup.orchestration.launch_file import LaunchDescription, LaunchError, NodeSpec
 
@@ -97,7 +103,7 @@ def bag_path(scenario: ScenarioParams) -> Path:
 
 def mission_launch(scenario: ScenarioParams, scenario_file: Path) -> LaunchDescription:
     """The launch description of one run: every node's parameters from the mission plan."""
-    plan = plan_mission(scenario)
+    plan = plan_mission(scenario, docking_source(scenario.docking_controller, scenario))
     nodes = (
         NodeSpec(
             name="drogue_node",

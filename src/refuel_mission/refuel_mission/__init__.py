@@ -1,1 +1,2 @@
-"""refuel_mission: the mode switch, the mission plan, the controller registry and the in-process runner."""
+"""refuel_mission: the mode switch, the mission plan, the controller registry and the
+in-process runner."""

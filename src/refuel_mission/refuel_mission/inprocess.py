@@ -17,7 +17,7 @@ import numpy.typing as npt
 from refuel_core.controller_guard import ControllerGuard
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import (
-    ActuatorCommand,
+    NEUTRAL_COMMAND,
     AircraftState,
     Controller,
     DrogueState,
@@ -38,8 +38,6 @@ from refuel_mission.plan import RENDEZVOUS_CONTROLLER, plan_mission
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Command before a controller's first finite one (the nodes' NEUTRAL_COMMAND).
-NEUTRAL_COMMAND = ActuatorCommand(0.0, 0.0, 0.0, 0.5)
 
 
 def wire_aircraft(state: AircraftState, step: int) -> AircraftState | None:
