@@ -66,7 +66,7 @@ def test_non_finite_samples_are_rejected_and_the_displacement_bounded() -> None:
     pred.observe(np.array([np.nan, 0.0, 0.0]), np.zeros(3))
     pred.observe_wind(np.array([0.0, np.inf, 0.0]))
     assert pred.rejected == 2 and not pred.ready
-    for k in range(3):
+    for _ in range(3):
         pred.observe(np.zeros(3), np.zeros(3))
         pred.observe_wind(np.zeros(3))
     p, _ = pred.predict(np.zeros(3), HORIZON)
