@@ -23,7 +23,13 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from types import FrameType
 
+import refuel_msgs_py as msgs
+from refuel_graph.qos import CLOCK_PUBLISHER
+from refuel_graph.runtime import Node
+from refuel_recording.topic_selection import from_bag_qos
+
 from refuel_bringup.cli_errors import EXIT_USAGE, CliError
+from refuel_recording import BagError, open_bag
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
@@ -102,20 +108,12 @@ def _wait_for_subscribers(node: object, publishers: Mapping[str, object], timeou
 
 def play_main(args: argparse.Namespace) -> int:
     """Run ``refuel bag play`` with parsed arguments (see :mod:`refuel_bringup.commands.bag`)."""
-    import refuel_msgs_py as msgs
-    from refuel_recording.topic_selection import from_bag_qos
-
-    from refuel_recording import BagError, open_bag
-
     if not (math.isfinite(args.rate) and args.rate > 0):
         raise CliError("--rate must be > 0", EXIT_USAGE)
     if not (math.isfinite(args.clock_rate_hz) and args.clock_rate_hz >= 0):
         raise CliError("--clock-rate-hz must be >= 0", EXIT_USAGE)
     if not (math.isfinite(args.wait_for_subscribers_s) and args.wait_for_subscribers_s >= 0):
         raise CliError("--wait-for-subscribers-s must be >= 0", EXIT_USAGE)
-
-    from refuel_graph.qos import CLOCK_PUBLISHER
-    from refuel_graph.runtime import Node
 
     stop = threading.Event()
     played = 0

@@ -33,6 +33,7 @@ from refuel_core.params import PARAMETER_ERROR_EXIT_CODE, ParameterError
 
 from refuel_graph.arguments import ArgumentError
 from refuel_graph.context import delete_entity
+from refuel_graph.context import shutdown as shutdown_context
 from refuel_graph.log import get_logger
 from refuel_graph.names import InvalidNameError
 from refuel_graph.runtime import Node, Subscription, Timer
@@ -313,9 +314,7 @@ def run(node_factory: NodeFactory, argv: Sequence[str] | None = None) -> int:
         built = node_factory(args)
     except (ParameterError, ArgumentError, InvalidNameError) as exc:
         get_logger("refuel").critical("%s", exc)
-        from refuel_graph.context import shutdown
-
-        shutdown()
+        shutdown_context()
         return PARAMETER_ERROR_EXIT_CODE
     nodes = [built] if isinstance(built, Node) else list(built)
     try:

@@ -34,6 +34,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+import refuel_msgs_py
 from rosbags.interfaces import Connection, MessageDefinitionFormat, Qos
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
@@ -200,14 +201,7 @@ def _check_files(loc: _Location) -> None:
 
 
 def _default_typestore() -> Any:
-    try:
-        import refuel_msgs_py
-
-        return refuel_msgs_py.typestore()
-    except (ImportError, AttributeError):
-        from rosbags.typesys import Stores, get_typestore
-
-        return get_typestore(Stores.ROS2_JAZZY)
+    return refuel_msgs_py.typestore()
 
 
 def _corrupt(path: Path, exc: BaseException) -> BagError:

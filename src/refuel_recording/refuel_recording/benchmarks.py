@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from refuel_graph.testing import demo_env, pick_domain_id
+
 from refuel_recording.bag_reader import open_bag
 from refuel_recording.bag_writer import BagWriter
 from refuel_recording.load_publisher import payload, sequence_of
@@ -49,8 +51,6 @@ def bag_write_rate(n: int, directory: Path) -> float:
 
 def _bench_env() -> dict[str, str]:
     """Environment on a domain no other process on this host uses (refuel_graph.testing)."""
-    from refuel_graph.testing import demo_env, pick_domain_id
-
     env = demo_env(pick_domain_id())
     env.setdefault("PYTHONUNBUFFERED", "1")
     return env

@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 
+import refuel_msgs_py as msgs
 from rosbags.typesys import Stores, get_typestore
 
 #: Resolves a ROS type name (``pkg/msg/Name``) to ``(definition_text, "RIHS01_<hex>")``.
@@ -33,17 +34,9 @@ def _jazzy_store() -> object:
 
 def _from_message_layer(ros_type: str) -> tuple[str, str] | None:
     try:
-        import refuel_msgs_py as msgs
-    except ImportError:
-        return None
-    definition_fn = getattr(msgs, "message_definition", None)
-    hash_fn = getattr(msgs, "type_hash", None)
-    if definition_fn is None or hash_fn is None:
-        return None
-    try:
-        definition = str(definition_fn(ros_type))
-        digest = str(hash_fn(ros_type))
-    except (LookupError, ValueError, getattr(msgs, "MessageError", ValueError)):
+        definition = str(msgs.message_definition(ros_type))
+        digest = str(msgs.type_hash(ros_type))
+    except (LookupError, ValueError, msgs.MessageError):
         return None
     if not definition or not digest:
         return None

@@ -16,6 +16,10 @@ import time
 from collections.abc import Sequence
 
 import refuel_msgs_py as msgs
+from refuel_graph.runtime import Node
+from refuel_msgs_py import MessageError
+
+from refuel_graph import qos
 
 TOPIC_TYPE = "std_msgs/msg/String"
 #: Width of the sequence number at the start of each text (up to 10^10 - 1 messages).
@@ -50,11 +54,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     args, ros_argv = parser.parse_known_args(list(sys.argv[1:] if argv is None else argv))
     if args.count < 1 or args.payload_bytes < 1 or args.subscribers < 0:
         parser.error("--count, --payload-bytes must be >= 1 and --subscribers >= 0")
-
-    from refuel_graph.runtime import Node
-    from refuel_msgs_py import MessageError
-
-    from refuel_graph import qos
 
     keep_all = qos.QosProfile(history=qos.History.KEEP_ALL)
     with Node("load_publisher", ros_argv) as node:

@@ -19,7 +19,9 @@ import time
 import numpy as np
 from refuel_core.constants import FLIGHT_ALTITUDE_M
 from refuel_core.records import ActuatorCommand
-from refuel_core.wind import CalmAir, WindSource
+from refuel_core.tanker import TankerTrack
+from refuel_core.wind import WindSource
+from refuel_core.wind.field import WindFieldParams, build_wind_field
 
 from refuel_sim_node.jsbsim_plant import InitialCondition, JSBSimPlant, PlantParams
 from refuel_sim_node.rigid_body_model import RigidBodyModel
@@ -31,12 +33,7 @@ _EPISODE_S = 2.0
 
 
 def _shared_wind_field() -> tuple[WindSource, int]:
-    """The scenario's wake + turbulence field, or calm air where the wind package lacks it."""
-    try:
-        from refuel_core.tanker import TankerTrack
-        from refuel_core.wind.field import WindFieldParams, build_wind_field
-    except ImportError:
-        return CalmAir(), 0
+    """The scenario's wake + turbulence field."""
     field = build_wind_field(WindFieldParams(), TankerTrack())
     return field, len(field.sources)
 

@@ -47,6 +47,7 @@ from typing import Any
 
 import yaml
 from refuel_core.config_files import ConfigFileNotFound, config_file
+from refuel_core.scenarios import embedded_scenario_path, embedded_scenarios
 from refuel_graph.names import InvalidNameError, validate_node_name
 
 #: Default time allowed for every node to appear and every waited-for topic to match [s].
@@ -327,10 +328,6 @@ def shipped_config_dirs() -> list[Path]:
 
 
 def _embedded_scenario(name: str) -> Path | None:
-    try:
-        from refuel_core.scenarios import embedded_scenario_path
-    except ImportError:
-        return None
     candidate = embedded_scenario_path(name)
     return candidate if candidate.is_file() else None
 
@@ -340,12 +337,7 @@ def shipped_launch_names() -> list[str]:
     embedded scenarios."""
     names = {p.name[: -len(LAUNCH_SUFFIX)] for d in shipped_config_dirs()
              for p in d.glob(f"*{LAUNCH_SUFFIX}")}
-    try:
-        from refuel_core.scenarios import embedded_scenarios
-
-        names.update(embedded_scenarios())
-    except ImportError:
-        pass
+    names.update(embedded_scenarios())
     return sorted(names)
 
 

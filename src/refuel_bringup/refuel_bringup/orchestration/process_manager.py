@@ -37,6 +37,7 @@ from typing import IO, Protocol, TextIO
 from refuel_core.threads import single_thread_environment
 from refuel_graph.graph import EndpointInfo, GraphSnapshot
 from refuel_graph.qos import compatible
+from refuel_graph.runtime import Node
 
 from refuel_bringup.orchestration.launch_file import LaunchDescription, NodeSpec
 
@@ -67,8 +68,6 @@ class _RuntimeProbe:
     """Default probe: a hidden refuel_graph node that only listens to discovery."""
 
     def __init__(self) -> None:
-        from refuel_graph.runtime import Node
-
         self._node = Node(PROBE_NODE_NAME, [])
         self._node.__enter__()
 
