@@ -1,7 +1,7 @@
 """The one boundary between core records (NED/FRD, NumPy) and published messages (ENU/FLU).
 
 Every node converts with these functions and nothing else, so the frame change is written once
-and tested numerically (``tests/test_msgs_convert.py``). Functions that read messages return
+and tested numerically (``test/test_msgs_convert.py``). Functions that read messages return
 ``None`` for a message with non-finite numbers, so a node can count the rejection.
 """
 
