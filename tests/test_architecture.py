@@ -281,6 +281,15 @@ def edges_of(source: str, path: Path) -> tuple[Edge, ...]:
                 arg = node.args[0]
                 if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
                     found.append(Edge(source, arg.value, path, node.lineno))
+        elif isinstance(node, ast.JoinedStr) and node.values:
+            # f"refuel_pkg.sub.{name}": a use of the longest module the fixed prefix names.
+            head = node.values[0]
+            if isinstance(head, ast.Constant) and isinstance(head.value, str):
+                prefix = head.value.rstrip(".")
+                if prefix.startswith("refuel_") and re.fullmatch(r"[\w.]+", prefix):
+                    target = _known_module_prefix(prefix)
+                    if target is not None:
+                        found.append(Edge(source, target, path, node.lineno))
         elif (
             isinstance(node, ast.Constant)
             and isinstance(node.value, str)
@@ -293,7 +302,8 @@ def edges_of(source: str, path: Path) -> tuple[Edge, ...]:
                     found.append(Edge(source, target, path, node.lineno))
             elif INTERFACE_TYPE_NAME.match(node.value):
                 found.append(Edge(source, INTERFACE_PACKAGE, path, node.lineno))
-    return tuple(e for e in found if e.target and e.target != source)
+    unique = {(e.target, e.line): e for e in reversed(found) if e.target and e.target != source}
+    return tuple(sorted(unique.values(), key=lambda e: (e.line, e.target)))
 
 
 def package_edges(pkg: Package, *, tests: bool = False) -> list[Edge]:
@@ -642,3 +652,11 @@ def test_setup_py_declares_pytest_for_tests(pkg: Package) -> None:
         ast.literal_eval(k.value) for c in calls for k in c.keywords if k.arg == "tests_require"
     ]
     assert values and "pytest" in values[0], f"{pkg.root.relative_to(ROOT)}/setup.py: tests_require"
+
+
+def test_pyproject_installs_every_python_package() -> None:
+    """The root editable install (non-ROS users) finds every ament_python package."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    where = {str(Path(p)) for p in config["tool"]["setuptools"]["packages"]["find"]["where"]}
+    roots = {str(pkg.root.relative_to(ROOT)) for pkg in python_packages()}
+    assert not roots - where, f"missing from [tool.setuptools.packages.find] where: {roots - where}"
