@@ -20,7 +20,9 @@ explains them for package authors):
   the code uses refuel message types (imports ``refuel_msgs_py.gen.refuel_msgs``, or spells a
   ``refuel_msgs/...`` type name), plus exactly the rosdep keys of its third-party imports
   (:data:`ROSDEP_KEYS`; the standard library is ``sys.stdlib_module_names``). A third-party import
-  guarded by ``try: ... except ImportError`` is optional: it must be mapped, and is not declared.
+  guarded by ``try: ... except ImportError``, or of a distribution that only pyproject's optional
+  extras list (``.[all]``: do-mpc, casadi, ray), is optional: it must be mapped, and is not
+  declared.
 * Tests in a package's ``test/`` import only that package, its declared dependencies and
   third-party modules declared as ``exec_depend`` or ``test_depend``; ``test_depend`` lists
   exactly those extra keys plus ``python3-pytest``.
@@ -329,6 +331,21 @@ def _uses_interface(edges: Iterable[Edge]) -> list[Edge]:
     ]
 
 
+@cache
+def optional_extra_imports() -> frozenset[str]:
+    """Import names of the distributions only in pyproject's optional extra ``.[all]``.
+
+    package.xml has no optional dependencies, so these are not declared; code imports them only
+    where the feature is asked for (and says so when they are missing)."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+
+    def names(requirements: Iterable[str]) -> set[str]:
+        return {re.split(r"[\s<>=!~;\[]", r, maxsplit=1)[0].replace("-", "_") for r in requirements}
+
+    extras = names(project.get("optional-dependencies", {}).get("all", []))
+    return frozenset(extras - names(project.get("dependencies", [])))
+
+
 def required_depends(pkg: Package) -> dict[str, list[Edge]]:
     """rosdep key or package name -> the edges that need it (first one per file suffices)."""
     need: dict[str, list[Edge]] = {}
@@ -337,7 +354,12 @@ def required_depends(pkg: Package) -> dict[str, list[Edge]]:
         kind = _classify(edge.top)
         if kind == "refuel" and edge.top != pkg.name:
             need.setdefault(edge.top, []).append(edge)
-        elif kind == "third_party" and not edge.optional and edge.top in ROSDEP_KEYS:
+        elif (
+            kind == "third_party"
+            and not edge.optional
+            and edge.top in ROSDEP_KEYS
+            and edge.top not in optional_extra_imports()
+        ):
             need.setdefault(ROSDEP_KEYS[edge.top], []).append(edge)
     interface = _uses_interface(edges)
     if interface and pkg.name != INTERFACE_PACKAGE:

@@ -8,11 +8,10 @@
   <license>Apache-2.0</license>
 
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-scikit-fuzzy-pip</exec_depend>
   <exec_depend>refuel_core</exec_depend>
   <exec_depend>refuel_graph</exec_depend>
   <exec_depend>refuel_sim_node</exec_depend>
-  <exec_depend>refuel_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

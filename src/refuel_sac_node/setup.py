@@ -22,6 +22,7 @@ setup(
     package_data={"": ["*.yaml", "*.xml", "*.json", "*.npz", "*.zip", "py.typed"]},
     include_package_data=True,
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=False,
     description="Soft Actor-Critic rendezvous inference: shipped NumPy policy, guidance tracker, "
     "node",

@@ -7,10 +7,12 @@
   <maintainer email="maintainers@refuel.invalid">refuel maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-gymnasium-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-stable-baselines3-pip</exec_depend>
+  <exec_depend>python3-torch-pip</exec_depend>
+  <exec_depend>python3-tqdm-pip</exec_depend>
   <exec_depend>refuel_core</exec_depend>
   <exec_depend>refuel_sim_node</exec_depend>
   <exec_depend>refuel_drogue_node</exec_depend>

@@ -18,6 +18,7 @@ setup(
     package_data={"": ["*.yaml", "*.xml", "*.json", "*.npz", "*.zip", "py.typed"]},
     include_package_data=True,
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=False,
     description="SAC rendezvous training: Gymnasium environment, SB3 SAC/DDPG, demonstrations "
     "and DAgger, policy evaluation and export",
