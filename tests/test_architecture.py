@@ -184,8 +184,10 @@ def packages() -> dict[str, Package]:
             tree = ET.parse(xml).getroot()
             name = (tree.findtext("name") or "").strip()
             build_type = (tree.findtext("export/build_type") or "").strip()
-            execs = {e.text.strip() for tag in ("exec_depend", "depend") for e in tree.iter(tag)}
-            tests = {e.text.strip() for e in tree.iter("test_depend")}
+            execs = {
+                (e.text or "").strip() for t in ("exec_depend", "depend") for e in tree.iter(t)
+            }
+            tests = {(e.text or "").strip() for e in tree.iter("test_depend")}
             pkg = Package(name, xml.parent, build_type, execs, tests)
             for path in _python_files(xml.parent / name):
                 pkg.modules[_module_name(xml.parent, path)] = path
@@ -289,9 +291,9 @@ def edges_of(source: str, path: Path) -> tuple[Edge, ...]:
             if isinstance(head, ast.Constant) and isinstance(head.value, str):
                 prefix = head.value.rstrip(".")
                 if prefix.startswith("refuel_") and re.fullmatch(r"[\w.]+", prefix):
-                    target = _known_module_prefix(prefix)
-                    if target is not None:
-                        found.append(Edge(source, target, path, node.lineno))
+                    prefixed = _known_module_prefix(prefix)
+                    if prefixed is not None:
+                        found.append(Edge(source, prefixed, path, node.lineno))
         elif (
             isinstance(node, ast.Constant)
             and isinstance(node.value, str)
@@ -299,9 +301,9 @@ def edges_of(source: str, path: Path) -> tuple[Edge, ...]:
         ):
             match = MODULE_REFERENCE.match(node.value)
             if match:
-                target = _known_module_prefix(match.group(1))
-                if target is not None:
-                    found.append(Edge(source, target, path, node.lineno))
+                referenced = _known_module_prefix(match.group(1))
+                if referenced is not None:
+                    found.append(Edge(source, referenced, path, node.lineno))
             elif INTERFACE_TYPE_NAME.match(node.value):
                 found.append(Edge(source, INTERFACE_PACKAGE, path, node.lineno))
     unique = {(e.target, e.line): e for e in reversed(found) if e.target and e.target != source}
@@ -437,7 +439,7 @@ def _cycle_in(component: list[str], graph: dict[str, set[str]], start: str) -> l
     while frontier:
         following: list[str] = []
         for node in frontier:
-            for child in sorted(graph.get(node, ()) & members):
+            for child in sorted(graph.get(node, set()) & members):
                 if child == start:
                     path = [node]
                     while path[-1] != start:
