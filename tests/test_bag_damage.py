@@ -16,9 +16,9 @@ from mcap.data_stream import ReadDataStream
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message
 from mcap.stream_reader import breakup_chunk
-from refuel_bringup.recording import BagError, BagWriter, Compression, bag_summary, open_bag
-from refuel_bringup.recording.bag_reader import BagProblem
-from refuel_bringup.recording.repair import repair_bag
+from refuel_recording import BagError, BagWriter, Compression, bag_summary, open_bag
+from refuel_recording.bag_reader import BagProblem
+from refuel_recording.repair import repair_bag
 
 SEED = 7
 N = 600
@@ -176,7 +176,7 @@ _WRITER_SCRIPT = textwrap.dedent(
     """
     import signal, sys
     import refuel_msgs_py as msgs
-    from refuel_bringup.recording import BagWriter
+    from refuel_recording import BagWriter
     bag = BagWriter(sys.argv[1], chunk_size_bytes=1 << 20).open()
     bag.add_topic("/chatter", "std_msgs/msg/String")
     S = msgs.get_class("std_msgs/msg/String")

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 import refuel_msgs_py as msgs
-from refuel_bringup.recording import BagWriter
-from refuel_bringup.recording.bag_writer import offered_qos
+from refuel_recording import BagWriter
+from refuel_recording.bag_writer import offered_qos
 from refuel_graph.testing import demo_env, pick_domain_id, spawn_demo, stop
 
 from refuel_bringup import bench, cli
@@ -211,7 +211,7 @@ def test_bench_framework(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
 
 
 def test_recorder_benchmark_quick_has_no_loss() -> None:
-    from refuel_bringup.recording import benchmarks
+    from refuel_recording import benchmarks
 
     metrics = benchmarks.run_benchmarks(quick=True)
     assert metrics["recorder_lost_msgs"] == 0.0
@@ -222,7 +222,7 @@ def test_recorder_benchmark_quick_has_no_loss() -> None:
 @pytest.mark.slow
 def test_recorder_meets_throughput_target() -> None:
     """Issue 2 target: the recorder sustains >= 20,000 msgs/s with no loss (full run)."""
-    from refuel_bringup.recording import benchmarks
+    from refuel_recording import benchmarks
 
     metrics = benchmarks.run_benchmarks(quick=False)
     assert metrics["recorder_lost_msgs"] == 0.0

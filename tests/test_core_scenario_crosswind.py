@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from refuel_bringup.scenarios import load_scenario
+from refuel_core.scenarios import load_scenario
 from refuel_core.frames import ned_to_tanker
 from refuel_core.params import ParameterError, build
 from refuel_core.scenario import ScenarioParams

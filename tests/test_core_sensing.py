@@ -152,7 +152,7 @@ def test_the_launch_feeds_the_controllers_the_measured_drogue_only_when_sensed()
 
     from refuel_ampc_node.params import scenario_overrides
     from refuel_bringup.scenario import mission_launch
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     for name, sensed in (("realistic", True), ("default", False)):
         scenario = load_scenario(name, ())
@@ -171,7 +171,7 @@ def test_a_full_mission_remaps_the_rendezvous_controller_too() -> None:
     from pathlib import Path
 
     from refuel_bringup.scenario import mission_launch
-    from refuel_bringup.scenarios import load_scenario
+    from refuel_core.scenarios import load_scenario
 
     sensed = load_scenario("full", ("sensing.preset:=modest",))
     launch = mission_launch(sensed, Path("full.yaml"))

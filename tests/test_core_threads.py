@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from refuel_bringup.montecarlo import map_with_progress
+from refuel_evaluation.campaign import map_with_progress
 from refuel_core.threads import SINGLE_THREAD_ENV, single_thread_environment
 
 #: Pool size of the test (the machines have two cores).

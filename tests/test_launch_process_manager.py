@@ -21,7 +21,7 @@ from refuel_bringup.orchestration import (
     load,
     readiness_problems,
 )
-from refuel_bringup.recording import open_bag
+from refuel_recording import open_bag
 from refuel_graph.graph import EndpointInfo, EndpointKind, GraphSnapshot, NodeInfo
 from refuel_graph.testing import demo_env, pick_domain_id
 
@@ -67,7 +67,7 @@ def test_demo_graph_starts_matches_prefixes_and_stops(tmp_path: Path) -> None:
              "params_file": "talker.yaml"},
             {"name": "listener", "module": "refuel_graph.demo", "args": ["listener"],
              "parameters": {"report": True}},
-            {"name": "recorder_node", "module": "refuel_bringup.recorder_node",
+            {"name": "recorder_node", "module": "refuel_recording.node",
              "parameters": {"topics": ["/chatter"], "output": str(bag)}},
         ],
     }})

@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from refuel_bringup.controllers import make_controller
-from refuel_bringup.inprocess import run_mission
-from refuel_bringup.scenarios import load_scenario
+from refuel_mission.registry import make_controller
+from refuel_mission.inprocess import run_mission
+from refuel_core.scenarios import load_scenario
 from refuel_core.records import Mode
 from refuel_sac_node.policy import SHIPPED_POLICY_PATH
 

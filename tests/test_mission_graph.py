@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from refuel_bringup.controllers import make_controller
-from refuel_bringup.evaluation import compute_metrics, trace_from_bag
-from refuel_bringup.inprocess import run_docking
-from refuel_bringup.scenarios import load_scenario
+from refuel_mission.registry import make_controller
+from refuel_evaluation.metrics import compute_metrics, trace_from_bag
+from refuel_mission.inprocess import run_docking
+from refuel_core.scenarios import load_scenario
 from refuel_graph.testing import pick_domain_id
 
 TIME_LIMIT_S = 3.0
@@ -135,7 +135,7 @@ def test_the_controllers_fly_the_measured_drogue_in_graph_and_in_process(
     drogue's offset from it one period ago, plus 2 cm of noise), the controller flies it (its
     commands differ from the truth run's), and the in-process runner, measuring with the same
     seed, flies the same trajectory."""
-    from refuel_bringup.recording.bag_reader import open_bag
+    from refuel_recording.bag_reader import open_bag
     from refuel_core.frames import enu_to_ned
     from refuel_core.sensing import PRESET_VALUES, SensingPreset
 

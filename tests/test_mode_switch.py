@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from refuel_bringup.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
+from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
 from refuel_core.records import ActuatorCommand, ControllerStatus, DrogueState, Mode
 
 SAC_CMD = ActuatorCommand(0.01, 0.02, 0.0, 0.7)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from refuel_bringup.scenarios import embedded_scenario_path
+from refuel_core.scenarios import embedded_scenario_path
 from refuel_graph.executor import Executor
 from refuel_graph.runtime import Node
 from refuel_graph.testing import pick_domain_id

@@ -12,11 +12,11 @@ import pytest
 import refuel_msgs_py as msgs
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from refuel_bringup.recording import BagError, bag_summary, open_bag
-from refuel_bringup.recording.bag_reader import BagProblem
-from refuel_bringup.recording.load_publisher import sequence_of
-from refuel_bringup.recording.mcap_scan import scan_mcap
-from refuel_bringup.recording.repair import repair_bag
+from refuel_recording import BagError, bag_summary, open_bag
+from refuel_recording.bag_reader import BagProblem
+from refuel_recording.load_publisher import sequence_of
+from refuel_recording.mcap_scan import scan_mcap
+from refuel_recording.repair import repair_bag
 from refuel_graph.testing import demo_env, pick_domain_id
 from rosbags.highlevel import AnyReader
 
@@ -25,7 +25,7 @@ TIMEOUT_S = 60
 
 
 def _recorder(bag: Path, env: dict[str, str], *params: str) -> subprocess.Popen[str]:
-    cmd = [sys.executable, "-m", "refuel_bringup.recorder_node", "--ros-args",
+    cmd = [sys.executable, "-m", "refuel_recording.node", "--ros-args",
            "-p", f"output:={bag}"]
     for p in params:
         cmd += ["-p", p]
@@ -33,7 +33,7 @@ def _recorder(bag: Path, env: dict[str, str], *params: str) -> subprocess.Popen[
 
 
 def _publisher(env: dict[str, str], count: int, *extra: str) -> subprocess.Popen[str]:
-    cmd = [sys.executable, "-m", "refuel_bringup.recording.load_publisher", "--topic", TOPIC,
+    cmd = [sys.executable, "-m", "refuel_recording.load_publisher", "--topic", TOPIC,
            "--count", str(count), *extra]
     return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
@@ -169,7 +169,7 @@ def test_signal_during_recording(tmp_path: Path, sig: signal.Signals) -> None:
 def test_record_all_discovers_late_topics_and_bad_params_exit_2(tmp_path: Path) -> None:
     env = demo_env(pick_domain_id())
     bad = subprocess.run(
-        [sys.executable, "-m", "refuel_bringup.recorder_node", "--ros-args",
+        [sys.executable, "-m", "refuel_recording.node", "--ros-args",
          "-p", "flush_period_s:=-1", "-p", "record_all:=true"],
         env=env, capture_output=True, text=True, timeout=TIMEOUT_S,
     )

@@ -13,7 +13,7 @@ from refuel_bringup.bench import (
     format_table,
     merged_metrics,
 )
-from refuel_bringup.cli import EXIT_FAILURE, EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import EXIT_FAILURE, EXIT_USAGE, CliError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
