@@ -17,7 +17,7 @@ from refuel_graph.executor import Executor
 from refuel_graph.runtime import Node
 from refuel_graph.testing import pick_domain_id
 from refuel_msgs_py import convert, from_time_msg
-from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, AircraftState, DrogueState
+from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, AircraftState, DrogueState, ModeStatus
 
 from refuel_graph import qos
 
@@ -94,6 +94,9 @@ def graph() -> Iterator[tuple[Node, Executor, dict[str, list]]]:
 def test_lockstep_topics_and_rejections(graph: tuple[Node, Executor, dict[str, list]]) -> None:
     node, executor, seen = graph
     pub = node.create_publisher(ActuatorCommand, "/receiver/actuator_cmd", qos.DEFAULT)
+    # The sim advances on a step's command and its mode together (the mode switch's two
+    # outputs); this test plays the mode switch.
+    pub_mode = node.create_publisher(ModeStatus, "/refuel/mode", qos.DEFAULT)
     answered: set[int] = set()
 
     def command_latest() -> None:
@@ -115,6 +118,9 @@ def test_lockstep_topics_and_rejections(graph: tuple[Node, Executor, dict[str, l
                 throttle=latest.throttle,
                 source="test",
             )
+        )
+        pub_mode.publish(
+            ModeStatus(header=latest.header, step=step, mode=ModeStatus.MODE_DOCKING)
         )
 
     def done() -> bool:

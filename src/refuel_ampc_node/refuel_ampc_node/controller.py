@@ -277,6 +277,12 @@ class AmpcController:
         return self._profile if self._reset_done else None
 
     # --- protocol ---------------------------------------------------------------------------------
+    @property
+    def fallback_command(self) -> ActuatorCommand:
+        """The command held before the first finite one: the receiver's trim (the operating
+        point the prediction model is linearised about)."""
+        return ActuatorCommand.from_array(self.model.operating_point.u_trim)
+
     def reset(self, receiver: AircraftState, drogue: DrogueState) -> None:
         """Start a docking run from these states (raises ValueError if they are not finite)."""
         if not (receiver.is_finite() and drogue.is_finite()):

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from refuel_core.params import load_params
-from refuel_core.records import ActuatorCommand, ControlOutput
+from refuel_core.records import ControlOutput
 from refuel_core.scenario import ScenarioParams
 from refuel_graph.controller_host import ControllerHost
 from refuel_graph.executor import run
@@ -44,13 +44,8 @@ class AmpcNode:
         self.node = Node(NODE_NAME, argv)
         self.controller = AmpcController(self.node.declare_parameters(AmpcParams))
         self.pub_diag = self.node.create_publisher(SolverStatus, "/ampc/diagnostics", qos.DEFAULT)
-        trim = self.controller.model.operating_point.u_trim
         self.host = ControllerHost(
-            self.node,
-            self.controller,
-            "ampc",
-            ActuatorCommand.from_array(trim),
-            extra_outputs=self._diagnostics,
+            self.node, self.controller, "ampc", extra_outputs=self._diagnostics
         )
 
     def _diagnostics(

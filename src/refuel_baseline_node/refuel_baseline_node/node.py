@@ -11,24 +11,21 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from refuel_core.records import ActuatorCommand
 from refuel_graph.controller_host import ControllerHost
 from refuel_graph.executor import run
 from refuel_graph.runtime import Node
 
 from refuel_baseline_node.config import NODE_NAME, BaselineNodeParams, build_controller
 
+
 #: Command before the controller's first finite one: neutral surfaces, mid throttle.
-NEUTRAL_COMMAND = ActuatorCommand(0.0, 0.0, 0.0, 0.5)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m refuel_baseline_node.node --ros-args ...``; returns the exit code."""
 
     def factory(args: list[str]) -> Node:
         node = Node(NODE_NAME, args)
         params = node.declare_parameters(BaselineNodeParams)
-        ControllerHost(node, build_controller(params), params.controller.value, NEUTRAL_COMMAND)
+        ControllerHost(node, build_controller(params), params.controller.value)
         return node
 
     return run(factory, argv)

@@ -13,7 +13,6 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from refuel_ampc_node.params import scenario_parameters as ampc_scenario_parameters
 from refuel_core.config_files import config_file
 from refuel_core.params import ParameterError
 from refuel_core.scenario import SCENARIO_SECTION, MissionPhase, ScenarioParams, load_scenario_file
@@ -22,8 +21,10 @@ from refuel_mission.plan import plan_mission
 from refuel_mission.registry import (
     AMPC_NAME,
     BASELINE_NAMES,
+    RENDEZVOUS_NAME,
     ControllerError,
     docking_source,
+    node_parameters,
     resolve_factory,
 )
 
@@ -53,7 +54,7 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
             name="baseline_node",
             module="refuel_baseline_node.node",
             params_file=config_file("refuel_baseline_node", "baseline_node.yaml"),
-            parameters=(("controller", name),),
+            parameters=node_parameters(name, scenario),
             remaps=drogue_remaps(scenario),
             required=True,
         )
@@ -62,7 +63,7 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
             name="ampc_node",
             module="refuel_ampc_node.node",
             params_file=config_file("refuel_ampc_node", "ampc_node.yaml"),
-            parameters=ampc_scenario_parameters(scenario),
+            parameters=node_parameters(name, scenario),
             remaps=drogue_remaps(scenario),
             required=True,
         )
@@ -88,7 +89,7 @@ def rendezvous_nodes(scenario: ScenarioParams) -> tuple[NodeSpec, ...]:
             name="sac_node",
             module="refuel_sac_node.node",
             params_file=config_file("refuel_sac_node", "sac_node.yaml"),
-            parameters=(("tanker_track_rad", scenario.tanker_track_rad),),
+            parameters=node_parameters(RENDEZVOUS_NAME, scenario),
             remaps=drogue_remaps(scenario),
             required=True,
         ),

@@ -22,7 +22,7 @@ from pathlib import Path
 CONFIG_DIR = "config"
 
 
-class ConfigFileNotFound(FileNotFoundError):
+class ConfigFileNotFoundError(FileNotFoundError):
     """A shipped configuration file is in none of the places a package's files can be."""
 
 
@@ -51,14 +51,14 @@ def candidate_dirs(package: str) -> list[Path]:
 
 def config_file(package: str, filename: str) -> Path:
     """The shipped file ``filename`` of ``package`` (for example ``("refuel_ampc_node",
-    "ampc_node.yaml")``); raises :class:`ConfigFileNotFound` naming every place looked in."""
+    "ampc_node.yaml")``); raises :class:`ConfigFileNotFoundError` naming every place looked in."""
     dirs = candidate_dirs(package)
     for folder in dirs:
         path = folder / filename
         if path.is_file():
             return path
     looked = ", ".join(str(d) for d in dirs) or "(package not installed)"
-    raise ConfigFileNotFound(f"{package}: no {filename} in {looked}")
+    raise ConfigFileNotFoundError(f"{package}: no {filename} in {looked}")
 
 
 def node_config_file(package: str, node: str) -> Path:

@@ -17,7 +17,6 @@ from collections.abc import Callable
 from typing import Any
 
 from refuel_core.controller_guard import ControllerGuard
-from refuel_core.records import ActuatorCommand as CommandRecord
 from refuel_core.records import AircraftState as AircraftRecord
 from refuel_core.records import Controller, ControlOutput
 from refuel_core.records import DrogueState as DrogueRecord
@@ -40,12 +39,13 @@ class ControllerHost:
         node: Node,
         controller: Controller,
         source: str,
-        fallback_command: CommandRecord,
         extra_outputs: ExtraOutputs | None = None,
     ) -> None:
         self.node = node
         self.controller = controller
-        self.guard = ControllerGuard(controller, fallback_command)
+        # The controller's own fallback (refuel_core.controller_guard.fallback_command_of), as
+        # the in-process runner takes it.
+        self.guard = ControllerGuard(controller)
         self.source = source
         self._extra = extra_outputs
         self.outputs = StepOutputs()

@@ -24,7 +24,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from refuel_core.params import ParameterError, param
-from refuel_core.records import NEUTRAL_COMMAND
 from refuel_core.scenario import load_scenario_file
 from refuel_graph.controller_host import ControllerHost
 from refuel_graph.executor import run
@@ -63,9 +62,7 @@ class ControllerNode:
             self.controller = make_controller(self.params.controller, scenario)
         except ControllerError as exc:
             raise ParameterError("controller", str(exc)) from exc
-        self.host = ControllerHost(
-            self.node, self.controller, self.controller.name, NEUTRAL_COMMAND
-        )
+        self.host = ControllerHost(self.node, self.controller, self.controller.name)
         self.node.get_logger().info(
             "hosting controller %s as /%s/actuator_cmd", self.params.controller,
             self.controller.name,

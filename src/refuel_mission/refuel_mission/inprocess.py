@@ -17,7 +17,6 @@ import numpy.typing as npt
 from refuel_core.controller_guard import ControllerGuard
 from refuel_core.frames import ned_to_tanker
 from refuel_core.records import (
-    NEUTRAL_COMMAND,
     AircraftState,
     Controller,
     DrogueState,
@@ -120,9 +119,9 @@ def run_mission(
         scenario if hose_scenario is None else hose_scenario,
         hose_params if hose_params is not None else plan.hose,
     )
-    guards = {docking.name: ControllerGuard(docking, NEUTRAL_COMMAND)}
+    guards = {docking.name: ControllerGuard(docking)}
     if full and rendezvous is not None:
-        guards[rendezvous.name] = ControllerGuard(rendezvous, NEUTRAL_COMMAND)
+        guards[rendezvous.name] = ControllerGuard(rendezvous)
     # What the controllers see of the drogue (the graph's /drogue/measured); the mode switch,
     # the capture and the metrics keep the truth.
     navigation = RelativeNavigation(scenario.sensing, scenario.control_period_s, scenario.seed)

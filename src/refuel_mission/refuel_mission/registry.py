@@ -28,8 +28,12 @@ import importlib
 import warnings
 from collections.abc import Callable
 from importlib.metadata import EntryPoint, entry_points
+from typing import Any
 
-from refuel_ampc_node.node import build_ampc_controller
+from refuel_ampc_node.controller import AmpcController
+from refuel_ampc_node.node import NODE_NAME as AMPC_NODE
+from refuel_ampc_node.params import AmpcParams
+from refuel_ampc_node.params import scenario_parameters as ampc_scenario_parameters
 from refuel_core.config_files import node_config_file
 from refuel_core.params import load_params
 from refuel_core.records import Controller
@@ -55,6 +59,12 @@ CONTROLLER_NAMES = (AMPC_NAME, *BASELINE_NAMES)
 RENDEZVOUS_NAME = "sac"
 #: Every built-in controller name.
 BUILTIN_NAMES = (*CONTROLLER_NAMES, RENDEZVOUS_NAME)
+#: Each baseline's control-period parameter in baseline_node's YAML [s].
+_BASELINE_PERIOD_PARAMETER = {
+    "pid": "pid.dt_s",
+    "fuzzy_pid": "fuzzy_pid.pid.dt_s",
+    "ndi": "ndi.dt_s",
+}
 #: Entry-point group of plug-in controllers (``[project.entry-points."refuel.controllers"]``).
 ENTRY_POINT_GROUP = "refuel.controllers"
 #: Separates the module from the callable in a ``package.module:callable`` spec.
@@ -68,17 +78,51 @@ class ControllerError(ValueError):
     """A controller name or spec that cannot be built; the message names it."""
 
 
+def node_parameters(name: str, scenario: ScenarioParams) -> tuple[tuple[str, Any], ...]:
+    """What ``scenario`` sets on the built-in controller ``name``, as (parameter, value) pairs:
+    the same pairs go to its node in the graph (launch parameters over its YAML) and to
+    :func:`make_controller` in process (overrides over the same YAML).
+
+    The control period reaches every law that integrates or differentiates per tick: the
+    baselines' ``dt_s`` and the SAC tracker's rate. The AMPC measures its tick from the receiver
+    state's time (its ``dt_s`` is the MPC's own prediction step), so it takes the tanker track
+    and whether the drogue is measured only.
+    """
+    period_s = scenario.control_period_s
+    if name == AMPC_NAME:
+        return ampc_scenario_parameters(scenario)
+    if name in BASELINE_NAMES:
+        return (("controller", name), (_BASELINE_PERIOD_PARAMETER[name], period_s))
+    if name == RENDEZVOUS_NAME:
+        return (
+            ("tanker_track_rad", scenario.tanker_track_rad),
+            ("tracker_rate_hz", 1.0 / period_s),
+        )
+    raise _unknown(name)
+
+
+def _overrides(pairs: tuple[tuple[str, Any], ...]) -> list[str]:
+    return [f"{key}:={str(value).lower() if isinstance(value, bool) else value}"
+            for key, value in pairs]
+
+
 def _ampc(scenario: ScenarioParams) -> Controller:
-    return build_ampc_controller(node_config_file("refuel_ampc_node", "ampc_node"), scenario)
+    params = load_params(
+        AmpcParams,
+        AMPC_NODE,
+        params_file=node_config_file("refuel_ampc_node", AMPC_NODE),
+        overrides=_overrides(node_parameters(AMPC_NAME, scenario)),
+    )
+    return AmpcController(params)
 
 
 def _baseline(name: str) -> ControllerFactory:
-    def factory(_scenario: ScenarioParams) -> Controller:
+    def factory(scenario: ScenarioParams) -> Controller:
         params = load_params(
             BaselineNodeParams,
             BASELINE_NODE,
             params_file=node_config_file("refuel_baseline_node", BASELINE_NODE),
-            overrides=[f"controller:={name}"],
+            overrides=_overrides(node_parameters(name, scenario)),
         )
         return build_controller(params)
 
@@ -90,7 +134,7 @@ def _sac(scenario: ScenarioParams) -> Controller:
         SacNodeParams,
         SAC_NODE,
         params_file=node_config_file("refuel_sac_node", SAC_NODE),
-        overrides=[f"tanker_track_rad:={scenario.tanker_track_rad}"],
+        overrides=_overrides(node_parameters(RENDEZVOUS_NAME, scenario)),
     )
     return SacRendezvousController(load_policy(params.policy_path), params, scenario.tanker())
 

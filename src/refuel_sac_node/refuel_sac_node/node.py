@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from refuel_core.params import ParameterError, param
-from refuel_core.records import ActuatorCommand, ControlOutput
+from refuel_core.records import ControlOutput
 from refuel_core.tanker import TankerTrack
 from refuel_graph.controller_host import ControllerHost
 from refuel_graph.executor import run
@@ -28,9 +28,6 @@ from refuel_msgs_py.gen.refuel_msgs import GuidanceCommand
 from refuel_graph import qos
 from refuel_sac_node.config import NODE_NAME, EnvParams
 from refuel_sac_node.policy import SHIPPED_POLICY_PATH, SacPolicy, SacRendezvousController
-
-#: Command before the controller's first finite one: neutral surfaces, mid throttle.
-NEUTRAL_COMMAND = ActuatorCommand(0.0, 0.0, 0.0, 0.5)
 
 
 @dataclass(frozen=True)
@@ -66,7 +63,7 @@ class SacNode:
             GuidanceCommand, "/guidance/cmd", qos.DEFAULT
         )
         self.host = ControllerHost(
-            self.node, self.controller, "sac", NEUTRAL_COMMAND, extra_outputs=self._guidance
+            self.node, self.controller, "sac", extra_outputs=self._guidance
         )
 
     def _guidance(

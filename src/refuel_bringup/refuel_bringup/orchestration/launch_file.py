@@ -46,7 +46,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from refuel_core.config_files import ConfigFileNotFound, config_file
+from refuel_core.config_files import ConfigFileNotFoundError, config_file
 from refuel_core.scenarios import embedded_scenario_path, embedded_scenarios
 from refuel_graph.names import InvalidNameError, validate_node_name
 
@@ -217,7 +217,7 @@ def _params_file(where: str, field: str, base: Path, text: str) -> Path:
             raise _err(where, field, f"{text}: expected {PACKAGE_URL_PREFIX}<package>/<file>")
         try:
             return config_file(package, filename)
-        except ConfigFileNotFound as exc:
+        except ConfigFileNotFoundError as exc:
             raise _err(where, field, str(exc)) from None
     path = (base / text).resolve()
     if not path.is_file():
