@@ -9,6 +9,7 @@ uint8 STATUS_FAILED=5                 # [-] controller failed; command must not 
 
 std_msgs/Header header                # [-] stamp: sim time of the command; frame_id: "map"
 uint64 step                           # [-] lockstep step index this command answers
+uint64 run_id                         # [-] identity of the launch this message belongs to (random per launch; 0: outside any launch)
 float64 elevator_rad                  # [rad, JSBSim sign] commanded elevator, trailing edge down positive
 float64 aileron_rad                   # [rad, JSBSim sign] commanded aileron, JSBSim left-aileron convention
 float64 rudder_rad                    # [rad, JSBSim sign] commanded rudder, JSBSim sign convention

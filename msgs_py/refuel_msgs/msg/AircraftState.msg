@@ -4,6 +4,7 @@
 
 std_msgs/Header header                # [-] stamp: sim time of the state; frame_id: "map"
 uint64 step                           # [-] lockstep step index this state belongs to
+uint64 run_id                         # [-] identity of the launch this message belongs to (random per launch; 0: outside any launch)
 
 geometry_msgs/Point position_map_m    # [m, map ENU] centre of gravity position, z = altitude
 geometry_msgs/Vector3 velocity_map_mps  # [m/s, map ENU] inertial velocity of the centre of gravity

@@ -6,6 +6,7 @@ uint8 KIND_BREAKAWAY=2                # [-] mode switch commanded a breakaway
 
 std_msgs/Header header                # [-] stamp: sim time of the event; frame_id: "map"
 uint64 step                           # [-] lockstep step index of the event
+uint64 run_id                         # [-] identity of the launch this message belongs to (random per launch; 0: outside any launch)
 uint8 kind                            # [-] one of the KIND_* constants above
 bool success                          # [-] true if the docking criteria (radius and closure speed) are met
 float64 miss_distance_m               # [m, tanker frame] radial probe-to-drogue distance in the capture plane

@@ -10,6 +10,7 @@ uint8 STATUS_FAILED=5                 # [-] controller failed; command must not 
 
 std_msgs/Header header                # [-] stamp: sim time of the solve; frame_id: "map"
 uint64 step                           # [-] lockstep step index of the solve
+uint64 run_id                         # [-] identity of the launch this message belongs to (random per launch; 0: outside any launch)
 uint8 status                          # [-] one of the STATUS_* constants above
 string solver                         # [-] QP solver name
 float64 solve_time_ms                 # [ms, wall clock] time spent in the QP solver

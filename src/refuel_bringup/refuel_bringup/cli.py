@@ -19,26 +19,39 @@ A module is imported only when its subcommand is used (``refuel --help`` imports
 imports (torch, JSBSim, DDS) cost nothing to the other commands. Code that cannot edit this table
 (plugins, tests) calls :func:`register` instead.
 
-Exit status: 0 success; 1 failure (a node died, a benchmark failed, a damaged bag); 2 usage or
-configuration error (bad arguments, bad parameter file); 130 interrupted. Errors print one line
+Exit status (docs/exit-statuses.md): 0 success; 1 failure (a benchmark failed, a damaged bag);
+2 usage or configuration error (bad arguments, bad parameter file); 3 a launched node died; 4 a
+lockstep stall; 130 interrupted (SIGINT, Ctrl-C); 143 terminated (SIGTERM). Errors print one line
 ``refuel <command>: error: ...`` to stderr, never a traceback (``REFUEL_DEBUG=1`` shows it).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
+import signal
 import sys
+import threading
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from types import FrameType
 
-from refuel_bringup.cli_errors import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import (
+    EXIT_FAILURE,
+    EXIT_INTERRUPTED,
+    EXIT_TERMINATED,
+    EXIT_USAGE,
+    CliError,
+    Terminated,
+)
 
 __all__ = [
     "EXIT_FAILURE",
     "EXIT_INTERRUPTED",
+    "EXIT_TERMINATED",
     "EXIT_USAGE",
     "CliError",
     "Command",
@@ -141,6 +154,24 @@ def _selected(argv: Sequence[str]) -> str | None:
     return None
 
 
+def _raise_terminated(_signum: int, _frame: FrameType | None) -> None:
+    raise Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_unwinds() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated` in the main thread while a command runs, so it unwinds
+    (closing files, stopping children) and exits 143; a command may install its own handler."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``refuel`` console script; returns the exit status."""
     args_list = list(sys.argv[1:] if argv is None else argv)
@@ -157,13 +188,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         if run is None:
             parser.print_help(sys.stderr)
             return EXIT_USAGE
-        return int(run(args))
+        with _sigterm_unwinds():
+            return int(run(args))
     except CliError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except Terminated:
+        print(f"{prog}: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except BrokenPipeError:
         # Output piped into `head` and closed early: not an error of ours.
         with open(os.devnull, "w") as devnull:

@@ -8,7 +8,9 @@ reads its own YAML from its package's ``config/`` and the scenario file itself.
 
 from __future__ import annotations
 
+import secrets
 from collections.abc import Mapping
+from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -32,6 +34,8 @@ from refuel_bringup.orchestration.launch_file import LaunchDescription, LaunchEr
 
 #: Node of the controllers that are neither the AMPC nor a baseline (plug-ins).
 GENERIC_CONTROLLER_NODE = "controller_node"
+#: Random bits of a run identity (refuel_graph.runtime.MAX_RUN_ID: a signed 64-bit int).
+RUN_ID_BITS = 63
 #: The truth the controllers subscribe to (remapped onto drogue_node's MEASURED_TOPIC).
 DROGUE_STATE_TOPIC = "/drogue/state"
 
@@ -102,9 +106,23 @@ def bag_path(scenario: ScenarioParams) -> Path:
     return Path("bags") / f"{scenario.name}_seed{scenario.seed}_{stamp}"
 
 
-def mission_launch(scenario: ScenarioParams, scenario_file: Path) -> LaunchDescription:
-    """The launch description of one run: every node's parameters from the mission plan."""
+def new_run_id() -> int:
+    """A fresh run identity: 63 random bits, never 0 (0 marks messages outside any launch)."""
+    return secrets.randbits(RUN_ID_BITS) or 1
+
+
+def mission_launch(
+    scenario: ScenarioParams,
+    scenario_file: Path,
+    run_id: int | None = None,
+    realtime: bool = False,
+) -> LaunchDescription:
+    """The launch description of one run: every node's parameters from the mission plan, and
+    one run identity (``run_id``; a fresh one when None) that every node stamps on its
+    messages and checks on its inputs. ``realtime``: the sim paces itself on the wall clock
+    and the mode switch judges staleness in wall time (lockstep otherwise)."""
     plan = plan_mission(scenario, docking_source(scenario.docking_controller, scenario))
+    identity = (("run_id", new_run_id() if run_id is None else run_id),)
     nodes = (
         NodeSpec(
             name="drogue_node",
@@ -117,7 +135,7 @@ def mission_launch(scenario: ScenarioParams, scenario_file: Path) -> LaunchDescr
             name="sim_node",
             module="refuel_sim_node.node",
             params_file=config_file("refuel_sim_node", "sim_node.yaml"),
-            parameters=plan.sim_parameters(scenario_file),
+            parameters=plan.sim_parameters(scenario_file, realtime),
             required=True,
         ),
         controller_node(scenario, scenario_file),
@@ -125,7 +143,7 @@ def mission_launch(scenario: ScenarioParams, scenario_file: Path) -> LaunchDescr
         NodeSpec(
             name="mode_switch_node",
             module="refuel_mission.mode_switch_node",
-            parameters=plan.mode_switch_parameters(),
+            parameters=plan.mode_switch_parameters(realtime),
             required=True,
         ),
         NodeSpec(
@@ -135,7 +153,8 @@ def mission_launch(scenario: ScenarioParams, scenario_file: Path) -> LaunchDescr
             parameters=(("record_all", True), ("output", str(bag_path(scenario)))),
         ),
     )
-    return LaunchDescription(nodes=nodes, name=f"mission_{scenario.name}", source=scenario_file)
+    stamped = tuple(replace(node, parameters=(*node.parameters, *identity)) for node in nodes)
+    return LaunchDescription(nodes=stamped, name=f"mission_{scenario.name}", source=scenario_file)
 
 
 def launch_description_from(path: Path, doc: Any) -> LaunchDescription | None:

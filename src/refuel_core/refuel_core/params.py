@@ -12,6 +12,17 @@ and validates it: unknown names, wrong types, non-finite numbers and the datacla
 ``__post_init__`` checks raise :class:`ParameterError` naming the parameter at fault. Nested
 dataclasses are addressed with dots (``wind.sigma_w_mps``), as ROS 2 does for nested YAML maps.
 
+Every YAML document (files and ``-p`` values) is read by :class:`YamlLoader`: PyYAML's safe
+loader with the numbers of the YAML 1.2 core schema (``1e3``, ``2e-2``, ``+1.5``, ``.5``,
+``0x1F``, ``0o17``, ``.inf``, ``.nan``; ``_`` between digits and ``0b101`` as before), no
+timestamps, and the booleans PyYAML has always read (``true``/``false`` and the YAML 1.1 words
+``yes``/``no``/``on``/``off``, which ROS 2's own parameter parser takes too). A file that is not
+UTF-8 or not YAML raises :class:`YamlFileError` naming the file (and the line and column).
+
+As in ROS 2 (``--params-file`` at node start), a file without a section for the node gives the
+node nothing: one file may hold many nodes' sections. A caller that needs its section (a scenario
+file) asks for it with ``require_section=True``.
+
 Example::
 
     @dataclass(frozen=True)
@@ -26,6 +37,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import re
 import types
 import typing
 from collections.abc import Iterable, Mapping, Sequence
@@ -40,6 +52,43 @@ T = TypeVar("T")
 PARAMETER_ERROR_EXIT_CODE = 2
 
 _WILDCARD_NODE = "/**"
+#: Name under which file-level problems (unreadable, malformed, wrong layout) are reported.
+PARAMS_FILE_PARAMETER = "--params-file"
+#: Key of a node section's parameter map (the ROS 2 layout).
+ROS_PARAMETERS_KEY = "ros__parameters"
+#: Metadata key of :func:`param` that lets a float field take ``.inf``/``.nan``.
+ALLOW_NON_FINITE_KEY = "allow_non_finite"
+
+_INT_TAG = "tag:yaml.org,2002:int"
+_FLOAT_TAG = "tag:yaml.org,2002:float"
+#: PyYAML's implicit types this loader replaces (numbers) or drops (YAML 1.1 timestamps and the
+#: ``=`` value key, neither in the YAML 1.2 core schema and both meaningless to parameters).
+_REPLACED_TAGS = frozenset(
+    {_INT_TAG, _FLOAT_TAG, "tag:yaml.org,2002:timestamp", "tag:yaml.org,2002:value"}
+)
+_DIGITS = r"[0-9](?:_?[0-9])*"
+#: Integers: YAML 1.2 core (decimal, ``0o`` octal, ``0x`` hex) plus ``0b`` binary, a sign on every
+#: form and ``_`` between digits (PyYAML's YAML 1.1 reading took these, so old files keep working).
+_INT_PATTERN = re.compile(
+    rf"""^(?:[-+]?{_DIGITS}
+    |[-+]?0o[0-7](?:_?[0-7])*
+    |[-+]?0x[0-9a-fA-F](?:_?[0-9a-fA-F])*
+    |[-+]?0b[01](?:_?[01])*)$""",
+    re.VERBOSE,
+)
+#: Floats: YAML 1.2 core ``[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?``, infinities and
+#: NaN, with ``_`` between digits.
+_FLOAT_PATTERN = re.compile(
+    rf"""^(?:[-+]?(?:\.{_DIGITS}|{_DIGITS}(?:\.(?:{_DIGITS})?)?)(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""",
+    re.VERBOSE,
+)
+_INT_FIRST_CHARS = "-+0123456789"
+_FLOAT_FIRST_CHARS = "-+.0123456789"
+_PREFIXED_INT_MARKERS = ("0x", "0o", "0b")
+_INF_TEXT = ".inf"
+_NAN_TEXT = ".nan"
 
 
 class ParameterError(ValueError):
@@ -56,6 +105,117 @@ class ParameterError(ValueError):
         return (type(self), (self.name, self.problem))
 
 
+class YamlFileError(ValueError):
+    """A YAML file cannot be read, is not UTF-8 text or is not YAML; the message names the file."""
+
+    def __init__(self, path: str | Path, problem: str) -> None:
+        super().__init__(problem)
+        self.path = str(path)
+        self.problem = problem
+
+    def __reduce__(self) -> tuple[type[YamlFileError], tuple[str, str]]:
+        return (type(self), (self.path, self.problem))
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    text = str(loader.construct_scalar(node))
+    digits = text.lstrip("+-")
+    base = 0 if digits[:2].lower() in _PREFIXED_INT_MARKERS else 10
+    try:
+        return int(text, base)
+    except ValueError:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{text!r} is not an integer", node.start_mark
+        ) from None
+
+
+def _construct_float(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> float:
+    text = str(loader.construct_scalar(node))
+    lowered = text.lower()
+    if lowered.lstrip("+-") == _INF_TEXT:
+        return -math.inf if lowered.startswith("-") else math.inf
+    if lowered == _NAN_TEXT:
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{text!r} is not a number", node.start_mark
+        ) from None
+
+
+class YamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 core numbers and no timestamps (see the module doc)."""
+
+    yaml_implicit_resolvers = {
+        first: [(tag, regexp) for tag, regexp in resolvers if tag not in _REPLACED_TAGS]
+        for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
+
+
+# Integers first: every integer also matches the float pattern, and the first match wins.
+YamlLoader.add_implicit_resolver(_INT_TAG, _INT_PATTERN, list(_INT_FIRST_CHARS))
+YamlLoader.add_implicit_resolver(_FLOAT_TAG, _FLOAT_PATTERN, list(_FLOAT_FIRST_CHARS))
+YamlLoader.add_constructor(_INT_TAG, _construct_int)
+YamlLoader.add_constructor(_FLOAT_TAG, _construct_float)
+
+
+class YamlDumper(yaml.SafeDumper):
+    """PyYAML's safe dumper resolving like :class:`YamlLoader`: a string that the loader would read
+    as a number (``1e3``) is written quoted, so what is dumped reads back the same."""
+
+    yaml_implicit_resolvers = YamlLoader.yaml_implicit_resolvers
+
+
+def load_yaml(text: str) -> Any:
+    """Parse one YAML document with :class:`YamlLoader` (``yaml.YAMLError`` on bad YAML)."""
+    return yaml.load(text, Loader=YamlLoader)
+
+
+def dump_yaml(data: Any) -> str:
+    """Write ``data`` as YAML that :func:`load_yaml` reads back as ``data``."""
+    return str(yaml.dump(data, Dumper=YamlDumper, sort_keys=False))
+
+
+def describe_yaml_error(exc: yaml.YAMLError) -> str:
+    """One line for a YAML error: what is wrong and, where known, the line and column (1-based)."""
+    if isinstance(exc, yaml.reader.ReaderError):
+        return f"{exc.reason}: character #x{exc.character:04x} at offset {exc.position}"
+    if isinstance(exc, yaml.MarkedYAMLError):
+        what = ": ".join(part for part in (exc.context, exc.problem) if part) or "syntax error"
+        mark = exc.problem_mark or exc.context_mark
+        if mark is not None:
+            return f"line {mark.line + 1}, column {mark.column + 1}: {what}"
+        return what
+    first = str(exc).strip().splitlines()
+    return first[0] if first else type(exc).__name__
+
+
+def read_yaml_file(path: str | Path) -> Any:
+    """Read and parse one YAML file with :class:`YamlLoader`.
+
+    Raises :class:`YamlFileError` naming the file for an unreadable file, bytes that are not
+    UTF-8 (a binary file) and YAML syntax errors (with line and column).
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise YamlFileError(path, f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise YamlFileError(
+            path,
+            f"{path} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+            "a YAML file must be UTF-8",
+        ) from None
+    try:
+        return load_yaml(text)
+    except yaml.YAMLError as exc:
+        raise YamlFileError(path, f"{path} is not valid YAML: {describe_yaml_error(exc)}") from None
+
+
 def param(
     default: Any,
     description: str,
@@ -63,13 +223,21 @@ def param(
     low: float | None = None,
     high: float | None = None,
     choices: Sequence[Any] | None = None,
+    allow_non_finite: bool = False,
 ) -> Any:
     """Declare a parameter field with default, description and optional bounds.
 
     ``low``/``high`` are inclusive bounds for numbers (and for every element of a numeric list);
     ``choices`` restricts the value to a set. Mutable defaults (lists) are copied per instance.
+    A float field refuses ``.inf`` and ``.nan`` unless ``allow_non_finite`` is set.
     """
-    metadata = {"description": description, "low": low, "high": high, "choices": choices}
+    metadata = {
+        "description": description,
+        "low": low,
+        "high": high,
+        "choices": choices,
+        ALLOW_NON_FINITE_KEY: allow_non_finite,
+    }
     if isinstance(default, list | dict):
         frozen = tuple(default) if isinstance(default, list) else default
         return dataclasses.field(default_factory=lambda: frozen, metadata=metadata)
@@ -105,39 +273,72 @@ def _type_name(hint: Any) -> str:
     return getattr(hint, "__name__", str(hint))
 
 
-def read_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
+def read_params_file(
+    path: str | Path, node_name: str, *, require_section: bool = False
+) -> dict[str, Any]:
     """Read the ``ros__parameters`` of ``node_name`` (and of ``/**``) from a ROS 2 YAML file.
 
-    Node-specific values override wildcard ones. Raises :class:`ParameterError` for an unreadable
-    file, malformed YAML or a wrong layout.
+    Node-specific values override wildcard ones. As ROS 2 does at node start, an empty file or one
+    without a section for the node gives no values, unless ``require_section`` is set: then the
+    file must hold a ``node_name: ros__parameters:`` section. Raises :class:`ParameterError`
+    naming the file for an unreadable, undecodable or malformed file, a top level that is not a
+    map, a section without a ``ros__parameters`` map and (``require_section``) a missing section.
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ParameterError("--params-file", f"cannot read {path}: {exc.strerror}") from exc
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ParameterError("--params-file", f"{path} is not valid YAML: {exc}") from exc
+        doc = read_yaml_file(path)
+    except YamlFileError as exc:
+        raise ParameterError(PARAMS_FILE_PARAMETER, str(exc)) from None
+    own_keys = (node_name, "/" + node_name.lstrip("/"))
     if doc is None:
+        if require_section:
+            raise ParameterError(
+                PARAMS_FILE_PARAMETER,
+                f"{path} is empty; it needs a '{node_name}: {ROS_PARAMETERS_KEY}:' section",
+            )
         return {}
     if not isinstance(doc, dict):
-        raise ParameterError("--params-file", f"{path}: top level must map node names")
+        raise ParameterError(
+            PARAMS_FILE_PARAMETER,
+            f"{path}: top level must map node names, got {_yaml_kind(doc)}",
+        )
+    if require_section and not any(key in doc for key in own_keys):
+        found = ", ".join(repr(str(key)) for key in doc) or "none"
+        raise ParameterError(
+            PARAMS_FILE_PARAMETER,
+            f"{path} has no '{node_name}' section (a '{node_name}: {ROS_PARAMETERS_KEY}:' map); "
+            f"sections found: {found}",
+        )
     merged: dict[str, Any] = {}
-    for key in (_WILDCARD_NODE, node_name, "/" + node_name.lstrip("/")):
-        section = doc.get(key)
-        if section is None:
+    for key in (_WILDCARD_NODE, *own_keys):
+        if key not in doc:
             continue
-        if not isinstance(section, dict) or "ros__parameters" not in section:
+        section = doc[key]
+        if not isinstance(section, dict) or ROS_PARAMETERS_KEY not in section:
             raise ParameterError(
-                "--params-file", f"{path}: '{key}' must contain a 'ros__parameters' map"
+                PARAMS_FILE_PARAMETER,
+                f"{path}: '{key}' must contain a '{ROS_PARAMETERS_KEY}' map",
             )
-        values = section["ros__parameters"] or {}
+        values = section[ROS_PARAMETERS_KEY] or {}
         if not isinstance(values, dict):
-            raise ParameterError("--params-file", f"{path}: '{key}.ros__parameters' is not a map")
+            raise ParameterError(
+                PARAMS_FILE_PARAMETER, f"{path}: '{key}.{ROS_PARAMETERS_KEY}' is not a map"
+            )
         _deep_merge(merged, values)
     return merged
+
+
+def _yaml_kind(value: Any) -> str:
+    """How a YAML value reads in a message: ``a list``, ``a string``, ``a number``."""
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int | float):
+        return "a number"
+    return type(value).__name__
 
 
 def _deep_merge(into: dict[str, Any], new: Mapping[str, Any]) -> None:
@@ -158,9 +359,11 @@ def parse_override(text: str) -> tuple[str, Any]:
     if not name:
         raise ParameterError(text, "override has an empty name")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
+        value = load_yaml(raw) if raw.strip() else ""
     except yaml.YAMLError as exc:
-        raise ParameterError(name, f"cannot parse value {raw!r}: {exc}") from exc
+        raise ParameterError(
+            name, f"cannot parse value {raw!r}: {describe_yaml_error(exc)}"
+        ) from None
     return name, value
 
 
@@ -185,11 +388,14 @@ def load_params(
     params_file: str | Path | Sequence[str | Path] | None = None,
     overrides: Sequence[str] = (),
     values: Mapping[str, Any] | None = None,
+    require_section: bool = False,
 ) -> T:
     """Build and validate ``cls`` from defaults, YAML file(s), a mapping and ``name:=value``
     overrides.
 
-    Later sources win: files in order, then ``values``, then ``overrides``.
+    Later sources win: files in order, then ``values``, then ``overrides``. With
+    ``require_section`` every file must hold a ``node_name`` section (see
+    :func:`read_params_file`).
     """
     merged: dict[str, Any] = {}
     files: Sequence[str | Path]
@@ -200,10 +406,11 @@ def load_params(
     else:
         files = params_file
     for path in files:
-        _deep_merge(merged, read_params_file(path, node_name))
+        _deep_merge(merged, read_params_file(path, node_name, require_section=require_section))
     if values:
-        _deep_merge(merged,
-                    _nest(values.items()) if any("." in k for k in values) else dict(values))
+        _deep_merge(
+            merged, _nest(values.items()) if any("." in k for k in values) else dict(values)
+        )
     if overrides:
         _deep_merge(merged, _nest(parse_override(o) for o in overrides))
     return build(cls, merged)
@@ -223,7 +430,9 @@ def build(cls: type[T], values: Mapping[str, Any], prefix: str = "") -> T:
         full = f"{prefix}{name}"
         hint = hints[name]
         if name in values:
-            value = _coerce(full, hint, values[name])
+            value = _coerce(
+                full, hint, values[name], bool(f.metadata.get(ALLOW_NON_FINITE_KEY, False))
+            )
         else:
             default = _default_of(f)
             if default is dataclasses.MISSING:
@@ -258,8 +467,11 @@ def _check_bounds(name: str, meta: Mapping[str, Any], value: Any) -> None:
             raise ParameterError(name, f"{item!r} is above the maximum {high}")
 
 
-def _coerce(name: str, hint: Any, value: Any) -> Any:
-    """Check ``value`` against the annotation ``hint``; ints widen to float, lists to tuples."""
+def _coerce(name: str, hint: Any, value: Any, allow_non_finite: bool = False) -> Any:
+    """Check ``value`` against the annotation ``hint``; ints widen to float, lists to tuples.
+
+    Floats (and float elements) must be finite unless ``allow_non_finite``.
+    """
     origin = typing.get_origin(hint)
     args = typing.get_args(hint)
     if origin in (typing.Union, types.UnionType):
@@ -270,7 +482,7 @@ def _coerce(name: str, hint: Any, value: Any) -> Any:
             if arg is type(None):
                 continue
             try:
-                return _coerce(name, arg, value)
+                return _coerce(name, arg, value, allow_non_finite)
             except ParameterError as exc:
                 errors.append(exc.problem)
         raise ParameterError(name, "; ".join(errors))
@@ -284,10 +496,14 @@ def _coerce(name: str, hint: Any, value: Any) -> Any:
         if origin is tuple and args and args[-1] is not Ellipsis:
             if len(value) != len(args):
                 raise ParameterError(name, f"expected {len(args)} elements, got {len(value)}")
-            return tuple(_coerce(f"{name}[{i}]", a, v)
-                         for i, (a, v) in enumerate(zip(args, value, strict=True)))
+            return tuple(
+                _coerce(f"{name}[{i}]", a, v, allow_non_finite)
+                for i, (a, v) in enumerate(zip(args, value, strict=True))
+            )
         elem = args[0] if args else Any
-        return tuple(_coerce(f"{name}[{i}]", elem, v) for i, v in enumerate(value))
+        return tuple(
+            _coerce(f"{name}[{i}]", elem, v, allow_non_finite) for i, v in enumerate(value)
+        )
     if hint is Any:
         return value
     if isinstance(hint, type) and issubclass(hint, enum.Enum):
@@ -320,7 +536,7 @@ def _coerce(name: str, hint: Any, value: Any) -> Any:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ParameterError(name, f"expected a number, got {value!r}")
         value = float(value)
-        if not math.isfinite(value):
+        if not (allow_non_finite or math.isfinite(value)):
             raise ParameterError(name, f"must be finite, got {value!r}")
         return value
     if hint is str:

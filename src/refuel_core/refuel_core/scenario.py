@@ -126,8 +126,19 @@ class ScenarioParams:
 
 
 def load_scenario_file(path: str | Path, overrides: tuple[str, ...] = ()) -> ScenarioParams:
-    """Load a scenario YAML (section ``scenario``) with ``name:=value`` overrides."""
-    params = load_params(ScenarioParams, SCENARIO_SECTION, params_file=path, overrides=overrides)
+    """Load a scenario YAML (section ``scenario``) with ``name:=value`` overrides.
+
+    The file must hold a ``scenario: ros__parameters:`` section: an empty file, or one without
+    that section, raises :class:`~refuel_core.params.ParameterError` naming the file instead of
+    flying the code defaults (a node's params file, by contrast, may hold only other nodes').
+    """
+    params = load_params(
+        ScenarioParams,
+        SCENARIO_SECTION,
+        params_file=path,
+        overrides=overrides,
+        require_section=True,
+    )
     # The turbulence seed always follows the run seed (see ScenarioParams.with_seed).
     return params.with_seed(params.seed)
 

@@ -20,10 +20,11 @@ import numpy as np
 from refuel_core.frames import ned_to_enu, quat_from_dcm, rotation_from_forward
 from refuel_core.params import param
 from refuel_core.records import AircraftState as AircraftRecord
+from refuel_core.rejections import RejectCause
 from refuel_core.scenario import load_scenario_file
 from refuel_core.sensing import RelativeNavigation
 from refuel_graph.executor import run
-from refuel_graph.lockstep import StepOutputs
+from refuel_graph.lockstep import InputGate, RejectionReporter, StepOutputs
 from refuel_graph.runtime import Node, Publisher
 from refuel_msgs_py import convert, from_time_msg
 from refuel_msgs_py.gen.geometry_msgs import Vector3
@@ -36,6 +37,8 @@ from refuel_drogue_node.hose_params import HoseDrogueParams
 from refuel_graph import qos
 
 NODE_NAME = "drogue_node"
+#: The receiver's state, the one lockstep input of the hose.
+RECEIVER_TOPIC = "/receiver/state"
 #: The measured drogue's topic (published when the scenario's sensing is not the truth).
 MEASURED_TOPIC = "/drogue/measured"
 
@@ -84,16 +87,22 @@ class DrogueNode:
             "refuel_msgs/msg/DockingEvent", "/refuel/event", qos.DEFAULT
         )
         self.pub_tf = n.create_publisher(TFMessage, "/tf", qos.DEFAULT)
-        self.outputs = StepOutputs()
-        n.create_subscription(AircraftState, "/receiver/state", self._on_receiver, qos.DEFAULT)
+        self.outputs = StepOutputs(n.run_id)
+        self.gate = InputGate(n)
+        self.reporter = RejectionReporter(n, self.gate.counts)
+        n.create_subscription(AircraftState, RECEIVER_TOPIC, self._on_receiver, qos.DEFAULT)
         self._announce = n.create_timer(self.params.announce_period_s, self._on_announce)
         self._initial = self._messages(0, None, None)
 
     def _on_announce(self) -> None:
         for publisher, msg in self._initial:
+            if hasattr(msg, "run_id"):
+                msg.run_id = self.node.run_id
             publisher.publish(msg)
 
     def _on_receiver(self, msg: AircraftState) -> None:
+        if not self.gate.admit(RECEIVER_TOPIC, msg):
+            return
         step = int(msg.step)
         if self.outputs.is_done(step):
             self.outputs.replay(step)
@@ -102,8 +111,10 @@ class DrogueNode:
         receiver = convert.aircraft_state_from_msg(msg)
         if receiver is None:
             self.hose.rejected_inputs += 1  # counted like the core's own rejections
+            self.gate.reject(RECEIVER_TOPIC, RejectCause.NON_FINITE)
             self.node.get_logger().warning("non-finite receiver state at step %d rejected", step)
         t_s = from_time_msg(msg.header.stamp)
+        self.reporter.sim_time_s = t_s
         result = self.hose.tick(t_s, receiver)
         messages = self._messages(step, result.capture, receiver)
         if result.release is not None:

@@ -34,6 +34,7 @@ Definitions (all in the tanker frame X fwd, Y left, Z up, probe tip minus drogue
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -52,8 +53,16 @@ from refuel_core.constants import (
     SURFACE_RATE_LIMIT_RADPS,
 )
 from refuel_core.frames import enu_to_ned, euler_ned_from_quat_enu, ned_to_tanker
+from refuel_core.rejections import (
+    DIAGNOSTICS_HARDWARE_ID,
+    DIAGNOSTICS_TOPIC,
+    REJECTED_CAUSE_PREFIX,
+    REJECTED_TOTAL_KEY,
+)
 from refuel_core.statistics import wilson_interval  # re-exported: the one implementation
 from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
+from refuel_msgs_py.gen.refuel_msgs import DockingEvent
+from refuel_recording.bag_reader import Bag, open_bag
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -233,15 +242,23 @@ def compute_metrics(
     )
 
 
+def _run_of(bag: Bag) -> int | None:
+    """The run identity of the bag's own graph: the one its sim stamped on most receiver states
+    (None for a bag without /receiver/state or from before run identities)."""
+    if "/receiver/state" not in bag.topics:
+        return None
+    counts: Counter[int] = Counter(
+        int(getattr(m.message, "run_id", 0)) for m in bag.messages(topics=["/receiver/state"])
+    )
+    return counts.most_common(1)[0][0] if counts else None
+
+
 def trace_from_bag(path: str | Path, tanker_track_rad: float | None = None) -> RunTrace:
     """Read a mission bag into a :class:`RunTrace` (BagError for unreadable bags).
 
     The docking errors are taken in the tanker frame of ``tanker_track_rad`` (clockwise from
     north [rad]); None reads the track from the bag's first ``/tanker/odom`` (its yaw), and 0
     when the bag has none."""
-    from refuel_msgs_py.gen.refuel_msgs import DockingEvent
-    from refuel_recording.bag_reader import open_bag
-
     receiver: dict[int, tuple[float, FloatArray, float]] = {}
     drogue: dict[int, FloatArray] = {}
     commands: dict[int, tuple[float, FloatArray, str]] = {}
@@ -251,8 +268,11 @@ def trace_from_bag(path: str | Path, tanker_track_rad: float | None = None) -> R
     with open_bag(path) as bag:
         topics = ["/receiver/state", "/drogue/state", "/receiver/actuator_cmd", "/refuel/event",
                   "/tanker/odom"]
+        run_id = _run_of(bag)
         for m in bag.messages(topics=[t for t in topics if t in bag.topics]):
             msg = m.message
+            if run_id is not None and getattr(msg, "run_id", run_id) != run_id:
+                continue  # another graph's or a foreign writer's message on our topics
             if m.topic == "/tanker/odom":
                 if track_from_bag is None:
                     q = msg.pose.pose.orientation
@@ -342,3 +362,26 @@ __all__: Sequence[str] = (
     "transient_overshoot",
     "wilson_interval",
 )
+
+
+def rejections_from_bag(path: str | Path) -> dict[str, dict[str, int]]:
+    """Refused inputs per node and cause, from the last ``/diagnostics`` report of each node in
+    the bag (:class:`refuel_graph.lockstep.RejectionReporter`): ``{node: {cause: count}}`` with
+    ``"total"`` among the causes. Reports of other runs' nodes on the domain are not told apart
+    here (their names equal ours); the launch refuses a second graph on one domain."""
+    last: dict[str, dict[str, int]] = {}
+    with open_bag(path) as bag:
+        if DIAGNOSTICS_TOPIC not in bag.topics:
+            return {}
+        for m in bag.messages(topics=[DIAGNOSTICS_TOPIC]):
+            for status in m.message.status:
+                if status.hardware_id != DIAGNOSTICS_HARDWARE_ID:
+                    continue
+                counts: dict[str, int] = {}
+                for kv in status.values:
+                    if kv.key == REJECTED_TOTAL_KEY:
+                        counts["total"] = int(kv.value)
+                    elif kv.key.startswith(REJECTED_CAUSE_PREFIX):
+                        counts[kv.key[len(REJECTED_CAUSE_PREFIX):]] = int(kv.value)
+                last[status.name] = counts
+    return last

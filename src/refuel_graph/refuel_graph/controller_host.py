@@ -20,13 +20,17 @@ from refuel_core.controller_guard import ControllerGuard
 from refuel_core.records import AircraftState as AircraftRecord
 from refuel_core.records import Controller, ControlOutput
 from refuel_core.records import DrogueState as DrogueRecord
-from refuel_msgs_py import convert
+from refuel_msgs_py import convert, from_time_msg
 from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, AircraftState, DrogueState
 
 from refuel_graph import qos
-from refuel_graph.lockstep import StepOutputs
+from refuel_graph.lockstep import InputGate, RejectionReporter, StepOutputs
 from refuel_graph.runtime import Node, Publisher
 
+#: The lockstep inputs of every controller (the drogue one is remapped onto /drogue/measured
+#: when the scenario's sensing is not the truth).
+RECEIVER_TOPIC = "/receiver/state"
+DROGUE_TOPIC = "/drogue/state"
 #: Extra messages a node adds to a step (e.g. /ampc/diagnostics): f(step, t_s, output).
 ExtraOutputs = Callable[[int, float, ControlOutput], list[tuple[Publisher, Any]]]
 
@@ -48,22 +52,36 @@ class ControllerHost:
         self.guard = ControllerGuard(controller)
         self.source = source
         self._extra = extra_outputs
-        self.outputs = StepOutputs()
-        self._receiver: dict[int, AircraftRecord | None] = {}
+        self.outputs = StepOutputs(node.run_id)
+        self.gate = InputGate(node)
+        self.reporter = RejectionReporter(node, self.gate.counts)
+        # Per step: the state's time [s] (from its stamp, so a rejected state still dates the
+        # command, as in process) and the state, None when it did not convert.
+        self._receiver: dict[int, tuple[float, AircraftRecord | None]] = {}
         self._drogue: dict[int, DrogueRecord | None] = {}
         self.pub_cmd = node.create_publisher(
             ActuatorCommand, f"/{source}/actuator_cmd", qos.DEFAULT
         )
-        node.create_subscription(AircraftState, "/receiver/state", self._on_receiver, qos.DEFAULT)
-        node.create_subscription(DrogueState, "/drogue/state", self._on_drogue, qos.DEFAULT)
+        node.create_subscription(AircraftState, RECEIVER_TOPIC, self._on_receiver, qos.DEFAULT)
+        node.create_subscription(DrogueState, DROGUE_TOPIC, self._on_drogue, qos.DEFAULT)
 
     def _on_receiver(self, msg: AircraftState) -> None:
-        self._receiver[int(msg.step)] = convert.aircraft_state_from_msg(msg)
-        self._try(int(msg.step))
+        if not self.gate.admit(RECEIVER_TOPIC, msg):
+            return
+        step = int(msg.step)
+        if not self.outputs.is_done(step):
+            self._receiver[step] = (
+                from_time_msg(msg.header.stamp), convert.aircraft_state_from_msg(msg)
+            )
+        self._try(step)
 
     def _on_drogue(self, msg: DrogueState) -> None:
-        self._drogue[int(msg.step)] = convert.drogue_state_from_msg(msg)
-        self._try(int(msg.step))
+        if not self.gate.admit(DROGUE_TOPIC, msg):
+            return
+        step = int(msg.step)
+        if not self.outputs.is_done(step):
+            self._drogue[step] = convert.drogue_state_from_msg(msg)
+        self._try(step)
 
     def _try(self, step: int) -> None:
         if self.outputs.is_done(step):
@@ -71,11 +89,12 @@ class ControllerHost:
             return
         if step not in self._receiver or step not in self._drogue:
             return
-        receiver, drogue = self._receiver.pop(step), self._drogue.pop(step)
-        for table in (self._receiver, self._drogue):
+        (t_s, receiver), drogue = self._receiver.pop(step), self._drogue.pop(step)
+        tables: tuple[dict[int, Any], ...] = (self._receiver, self._drogue)
+        for table in tables:
             for old in [k for k in table if k < step]:
                 del table[old]
-        t_s = receiver.t_s if receiver is not None else 0.0
+        self.reporter.sim_time_s = t_s
         output = self.compute(receiver, drogue)
         messages: list[tuple[Publisher, Any]] = [
             (

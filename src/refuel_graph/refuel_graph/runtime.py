@@ -69,6 +69,10 @@ class NodeHost(Protocol):
 
 #: Name of the parameter that switches a node to /clock time (ROS 2 convention).
 USE_SIM_TIME = "use_sim_time"
+#: Node-level parameter: the identity of the launch a node belongs to (see :attr:`Node.run_id`).
+RUN_ID = "run_id"
+#: Largest run identity: refuel_msgs carry it as uint64; YAML and -p take it as a signed int.
+MAX_RUN_ID = 2**63 - 1
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 
@@ -447,7 +451,14 @@ class Node:
         self._fqn = fully_qualified_node_name(self._name, self._namespace)
         logger_name = ros_logger_name(self._name, self._namespace)
         self._logger = get_logger(logger_name, self.ros_args.log_level_for(logger_name))
-        self._param_values, self._overrides, file_sim_time = self._read_parameter_sources()
+        self._param_values, self._overrides, file_sim_time, run_id = (
+            self._read_parameter_sources()
+        )
+        #: Identity of the launch this node belongs to (``-p run_id:=N``; 0 outside a launch).
+        #: Every refuel message the node publishes carries it, and lockstep inputs of any other
+        #: run are rejected (refuel_graph.lockstep.InputGate), so two graphs on one domain never
+        #: act on each other's messages.
+        self.run_id: int = run_id
         sim = file_sim_time if use_sim_time is None else bool(use_sim_time)
         self._clock = Clock(ClockType.SIM_TIME if sim else ClockType.SYSTEM_TIME)
         self.stats = NodeStats()
@@ -506,28 +517,33 @@ class Node:
     def _param_key(self) -> str:
         return self._name if self._namespace == "/" else self._fqn.lstrip("/")
 
-    def _read_parameter_sources(self) -> tuple[dict[str, Any], list[str], bool]:
+    def _read_parameter_sources(self) -> tuple[dict[str, Any], list[str], bool, int]:
         merged: dict[str, Any] = {}
         for path in self.ros_args.params_files:
             values = read_params_file(path, self._param_key())
             _deep_merge(merged, values)
         overrides = self.ros_args.overrides_for(self._match_names)
         sim: Any = merged.get(USE_SIM_TIME, False)
+        run_id: Any = merged.get(RUN_ID, 0)
         for text in overrides:
             key, value = parse_override(text)
             if key == USE_SIM_TIME:
                 sim = value
+            elif key == RUN_ID:
+                run_id = value
         if not isinstance(sim, bool):
             raise ParameterError(USE_SIM_TIME, f"expected true/false, got {sim!r}")
-        return merged, overrides, sim
+        if isinstance(run_id, bool) or not isinstance(run_id, int) or not 0 <= run_id <= MAX_RUN_ID:
+            raise ParameterError(RUN_ID, f"expected an integer in 0..{MAX_RUN_ID}, got {run_id!r}")
+        return merged, overrides, sim, run_id
 
     def declare_parameters(self, cls: type[T]) -> T:
         """Build the frozen parameter dataclass ``cls`` for this node and keep it as
         :attr:`parameters`.
 
         Sources, later winning: the dataclass defaults, the node's sections (``/**``, then its
-        name) of each ``--params-file`` in order, then ``-p name:=value``. ``use_sim_time`` is
-        taken out unless ``cls`` declares it.
+        name) of each ``--params-file`` in order, then ``-p name:=value``. ``use_sim_time`` and
+        ``run_id`` (node-level, see :attr:`run_id`) are taken out unless ``cls`` declares them.
 
         Raises:
             ParameterError: naming the parameter at fault (unknown name, wrong type, out of
@@ -537,9 +553,10 @@ class Node:
         declared = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
         values = copy.deepcopy(self._param_values)
         overrides = list(self._overrides)
-        if USE_SIM_TIME not in declared:
-            values.pop(USE_SIM_TIME, None)
-            overrides = [o for o in overrides if parse_override(o)[0] != USE_SIM_TIME]
+        for reserved in (USE_SIM_TIME, RUN_ID):
+            if reserved not in declared:
+                values.pop(reserved, None)
+                overrides = [o for o in overrides if parse_override(o)[0] != reserved]
         try:
             params = load_params(cls, self._param_key(), values=values, overrides=overrides)
         except ParameterError as exc:

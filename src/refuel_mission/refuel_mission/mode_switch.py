@@ -9,8 +9,9 @@ An explicit state machine::
 
 Breakaway triggers (each a named :class:`BreakawayReason`): closure too fast near the drogue,
 lateral/vertical error too large near the drogue, a controller's or the drogue's stream stale,
-a non-finite command, a controller reporting a failed status repeatedly, the docking approach
-drifting beyond ``max_docking_range_m``, or the mission time limit.
+a non-finite or implausible command (:func:`refuel_core.rejections.command_problem`), a
+controller reporting a failed status repeatedly, the docking approach drifting beyond
+``max_docking_range_m``, or the mission time limit.
 
 In BREAKAWAY the switch itself commands wings level (aileron and rudder neutral), the elevator
 of the last valid command plus a nose-down increment, and idle throttle: the receiver
@@ -33,6 +34,7 @@ from refuel_core.constants import HANDOVER_RANGE_M, MODE_SWITCH_HYSTERESIS_M
 from refuel_core.frames import ned_to_tanker
 from refuel_core.params import param
 from refuel_core.records import ActuatorCommand, ControllerStatus, DrogueState, Mode
+from refuel_core.rejections import RejectCause, command_problem
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -46,6 +48,7 @@ class BreakawayReason(enum.Enum):
     COMMAND_STALE = "command_stale"
     DROGUE_STALE = "drogue_stale"
     NON_FINITE_COMMAND = "non_finite_command"
+    IMPLAUSIBLE_COMMAND = "implausible_command"
     CONTROLLER_FAILED = "controller_failed"
     TIME_LIMIT = "time_limit"
     OUT_OF_RANGE = "out_of_range"
@@ -158,12 +161,17 @@ class ModeSwitch:
         drogue: DrogueState | None,
         tanker_track_rad: float,
         commands: Mapping[str, StampedCommand],
+        age_clock_s: float | None = None,
     ) -> ModeDecision:
         """Advance the state machine and pick this tick's command. Never raises for bad data.
 
-        ``probe_tip_ned_m`` (3,) and ``receiver_vel_ned_mps`` (3,) come from the receiver state;
-        ``commands`` maps controller names to their latest command.
+        ``t_s`` is the mission (sim) time [s]; ``probe_tip_ned_m`` (3,) and
+        ``receiver_vel_ned_mps`` (3,) come from the receiver state; ``commands`` maps controller
+        names to their latest command. Staleness is judged as ``age_clock_s`` minus the
+        commands' and the drogue's times, on whatever clock those are dated (default ``t_s``:
+        sim time, as in lockstep; the wall clock in real time).
         """
+        age_now_s = t_s if age_clock_s is None else age_clock_s
         previous = self.mode
         probe = np.asarray(probe_tip_ned_m, dtype=float).reshape(3)
         vel = np.asarray(receiver_vel_ned_mps, dtype=float).reshape(3)
@@ -177,7 +185,7 @@ class ModeSwitch:
             # Closure: receiver velocity relative to the drogue along the tanker's X axis.
             closure_mps = float(ned_to_tanker(vel - drogue.vel_ned_mps, tanker_track_rad)[0])
         if self.mode is not Mode.BREAKAWAY:
-            self._transition(t_s, rel, rng, closure_mps, drogue, commands)
+            self._transition(t_s, age_now_s, rel, rng, closure_mps, drogue, commands)
         command, active = self._select(t_s, commands)
         return ModeDecision(
             mode=self.mode,
@@ -196,6 +204,7 @@ class ModeSwitch:
     def _transition(
         self,
         t_s: float,
+        age_now_s: float,
         rel: FloatArray,
         rng: float,
         closure_mps: float,
@@ -206,7 +215,7 @@ class ModeSwitch:
         if t_s > p.time_limit_s:
             self._breakaway(BreakawayReason.TIME_LIMIT)
             return
-        if drogue is None or t_s - drogue.t_s > p.stale_after_s or not drogue.is_finite():
+        if drogue is None or age_now_s - drogue.t_s > p.stale_after_s or not drogue.is_finite():
             # Before the first drogue sample nothing can be flown safely near the hose.
             if self.mode is not Mode.RENDEZVOUS or drogue is not None:
                 self._breakaway(BreakawayReason.DROGUE_STALE)
@@ -233,11 +242,17 @@ class ModeSwitch:
         latest = commands.get(active)
         if latest is None:
             return
-        if not latest.command.is_finite():
+        problem = command_problem(latest.command)
+        if problem is not None:
+            # The active controller itself sent nonsense: never clipped into a deflection.
             self.rejected_commands += 1
-            self._breakaway(BreakawayReason.NON_FINITE_COMMAND)
+            self._breakaway(
+                BreakawayReason.NON_FINITE_COMMAND
+                if problem is RejectCause.NON_FINITE
+                else BreakawayReason.IMPLAUSIBLE_COMMAND
+            )
             return
-        if t_s - latest.t_s > p.stale_after_s:
+        if age_now_s - latest.t_s > p.stale_after_s:
             self._breakaway(BreakawayReason.COMMAND_STALE)
             return
         self.last_valid_command = latest.command

@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -26,8 +27,9 @@ from refuel_core.params import param
 from refuel_core.records import AircraftState as AircraftRecord
 from refuel_core.records import DrogueState as DrogueRecord
 from refuel_core.records import Mode
+from refuel_core.rejections import RejectCause
 from refuel_graph.executor import run
-from refuel_graph.lockstep import StepOutputs
+from refuel_graph.lockstep import InputGate, RejectionReporter, StepOutputs
 from refuel_graph.runtime import Node, Publisher
 from refuel_msgs_py import convert, from_time_msg
 from refuel_msgs_py.gen.refuel_msgs import (
@@ -42,6 +44,10 @@ from refuel_graph import qos
 from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
 
 NODE_NAME = "mode_switch_node"
+#: The lockstep inputs besides the controllers' commands (truth: the switch never sees the
+#: measured drogue).
+RECEIVER_TOPIC = "/receiver/state"
+DROGUE_TOPIC = "/drogue/state"
 
 MODE_CODES = {
     Mode.RENDEZVOUS: ModeStatus.MODE_RENDEZVOUS,
@@ -57,6 +63,11 @@ class ModeSwitchNodeParams:
 
     start_mode: Mode = param(Mode.RENDEZVOUS, "mode at step 0 (docking for docking-phase runs)")
     switch: ModeSwitchParams = param(ModeSwitchParams(), "state machine thresholds")
+    realtime: bool = param(
+        False,
+        "real time: decide on every receiver state with each controller's latest command, its "
+        "age and the drogue's measured on the wall clock (lockstep: wait for the step's inputs)",
+    )
     tanker_track_rad: float = param(
         0.0, "tanker ground track, clockwise from north [rad] (the frame of the docking errors)",
         low=-math.pi, high=math.pi,
@@ -76,7 +87,9 @@ class ModeSwitchNode:
         self.pub_cmd = n.create_publisher(ActuatorCommand, "/receiver/actuator_cmd", qos.DEFAULT)
         self.pub_mode = n.create_publisher(ModeStatus, "/refuel/mode", qos.DEFAULT)
         self.pub_event = n.create_publisher(DockingEvent, "/refuel/event", qos.DEFAULT)
-        self.outputs = StepOutputs()
+        self.outputs = StepOutputs(n.run_id)
+        self.gate = InputGate(n)
+        self.reporter = RejectionReporter(n, self.gate.counts)
         # Per step: the receiver's time [s] and state (None when not finite), the drogue (None
         # when not finite: the switch breaks away on it) and whether it is latched.
         self._receiver: dict[int, tuple[float, AircraftRecord | None]] = {}
@@ -84,35 +97,68 @@ class ModeSwitchNode:
         self._engaged: dict[int, bool] = {}
         self._commands: dict[str, dict[int, StampedCommand]] = {}
         self._tanker_track_rad = p.tanker_track_rad
+        # Real time: the latest drogue and commands, dated by their arrival on the wall clock
+        # (time.monotonic() [s]); the state machine then judges staleness in wall time.
+        self._latest_drogue: tuple[float, DrogueRecord | None] | None = None
+        self._latest_commands: dict[str, StampedCommand] = {}
         self.expected_controllers = expected_controllers(p)
-        n.create_subscription(AircraftState, "/receiver/state", self._on_receiver, qos.DEFAULT)
-        n.create_subscription(DrogueState, "/drogue/state", self._on_drogue, qos.DEFAULT)
+        n.create_subscription(AircraftState, RECEIVER_TOPIC, self._on_receiver, qos.DEFAULT)
+        n.create_subscription(DrogueState, DROGUE_TOPIC, self._on_drogue, qos.DEFAULT)
         for name in self.expected_controllers:
             self._commands[name] = {}
             n.create_subscription(
-                ActuatorCommand, f"/{name}/actuator_cmd", self._on_command, qos.DEFAULT
+                ActuatorCommand,
+                command_topic(name),
+                lambda msg, name=name: self._on_command(name, msg),
+                qos.DEFAULT,
             )
 
     def _on_receiver(self, msg: AircraftState) -> None:
+        if not self.gate.admit(RECEIVER_TOPIC, msg):
+            return
         step = int(msg.step)
+        if self.params.realtime:
+            self._decide_realtime(step, from_time_msg(msg.header.stamp),
+                                  convert.aircraft_state_from_msg(msg))
+            return
         if not self.outputs.is_done(step):
             t_s = from_time_msg(msg.header.stamp)
             self._receiver[step] = (t_s, convert.aircraft_state_from_msg(msg))
         self._try(step)
 
     def _on_drogue(self, msg: DrogueState) -> None:
+        if not self.gate.admit(DROGUE_TOPIC, msg):
+            return
         step = int(msg.step)
+        if self.params.realtime:
+            self._latest_drogue = (time.monotonic(), convert.drogue_state_from_msg(msg))
+            if msg.engaged:
+                self.switch.notify_contact()
+            return
         if not self.outputs.is_done(step):
             self._drogue[step] = convert.drogue_state_from_msg(msg)
             self._engaged[step] = bool(msg.engaged)
         self._try(step)
 
-    def _on_command(self, msg: ActuatorCommand) -> None:
+    def _on_command(self, name: str, msg: ActuatorCommand) -> None:
+        """A command of controller ``name``: only from this run and with its own source name
+        (a command is the controller's only when both hold); the numbers are judged by the
+        state machine (a non-finite or implausible one breaks away, as in process)."""
+        topic = command_topic(name)
+        if not self.gate.admit(topic, msg):
+            return
+        if msg.source != name:
+            self.gate.reject(topic, RejectCause.WRONG_SOURCE)
+            return
         step = int(msg.step)
-        by_step = self._commands.get(msg.source)
-        if by_step is not None and not self.outputs.is_done(step):
+        if self.params.realtime:
             command, status = convert.command_from_msg(msg)
-            by_step[step] = StampedCommand(from_time_msg(msg.header.stamp), command, status)
+            self._latest_commands[name] = StampedCommand(time.monotonic(), command, status)
+            return
+        if not self.outputs.is_done(step):
+            command, status = convert.command_from_msg(msg)
+            stamped = StampedCommand(from_time_msg(msg.header.stamp), command, status)
+            self._commands[name][step] = stamped
         self._try(step)
 
     def _try(self, step: int) -> None:
@@ -124,8 +170,36 @@ class ModeSwitchNode:
         if any(step not in self._commands[name] for name in self.expected_controllers):
             return
         t_s, receiver = self._receiver[step]
-        drogue = self._drogue[step]
         commands = {name: self._commands[name][step] for name in self.expected_controllers}
+        self._decide(step, t_s, receiver, self._drogue[step], commands, None)
+        if self._engaged[step]:
+            self.switch.notify_contact()
+        self._forget_before(step)
+
+    def _decide_realtime(self, step: int, t_s: float, receiver: AircraftRecord | None) -> None:
+        """One decision per receiver state: the latest drogue and commands, all dated on the
+        wall clock, so a controller that stopped answering goes stale after
+        ``switch.stale_after_s`` of wall time (breakaway) even though the plant flies on."""
+        now = time.monotonic()
+        drogue = None
+        if self._latest_drogue is not None:
+            arrived, record = self._latest_drogue
+            drogue = None if record is None else replace(record, t_s=arrived)
+        self._decide(step, t_s, receiver, drogue, dict(self._latest_commands), now)
+
+    def _decide(
+        self,
+        step: int,
+        t_s: float,
+        receiver: AircraftRecord | None,
+        drogue: DrogueRecord | None,
+        commands: dict[str, StampedCommand],
+        age_clock_s: float | None,
+    ) -> None:
+        """Run the state machine at sim time ``t_s`` [s] (ages judged at ``age_clock_s``: None in
+        lockstep, where commands and drogue are dated in sim time; the wall clock in real time)
+        and publish the step's command and mode."""
+        self.reporter.sim_time_s = t_s
         unknown = np.full(3, math.nan)
         decision = self.switch.update(
             t_s,
@@ -134,6 +208,7 @@ class ModeSwitchNode:
             drogue,
             self._tanker_track_rad,
             commands,
+            age_clock_s,
         )
         outputs: list[tuple[Publisher, Any]] = []
         if decision.command is not None:
@@ -174,10 +249,7 @@ class ModeSwitchNode:
                     ),
                 )
             )
-        if self._engaged[step]:
-            self.switch.notify_contact()
         self.outputs.publish(step, outputs)
-        self._forget_before(step)
 
     def _forget_before(self, step: int) -> None:
         tables: list[dict[int, Any]] = [
@@ -189,6 +261,11 @@ class ModeSwitchNode:
         for table in tables:
             for old in [k for k in table if k <= step]:
                 del table[old]
+
+
+def command_topic(controller: str) -> str:
+    """The topic a controller publishes its commands on."""
+    return f"/{controller}/actuator_cmd"
 
 
 def expected_controllers(params: ModeSwitchNodeParams) -> tuple[str, ...]:

@@ -34,6 +34,10 @@ from refuel_mission.mode_switch import ModeSwitchParams
 
 #: The rendezvous controller of FULL missions (the SAC policy, paper §3).
 RENDEZVOUS_CONTROLLER = "sac"
+#: Real time: wall-clock age after which a controller's command or the drogue is stale [s].
+#: A dead controller must be broken away from within 100 ms of its last valid command (issue
+#: 17): 80 ms of silence plus at most one 20 ms control period until the switch's next decision.
+REALTIME_STALE_AFTER_S = 0.08
 #: Placeholder scenario file for reading a node YAML whose scenario comes from the plan itself.
 _PLAN_SCENARIO_FILE = "<mission plan>"
 
@@ -70,10 +74,17 @@ class MissionPlan:
         """The rendezvous controller of a FULL mission, else None."""
         return self.switch.rendezvous_controller if self.full else None
 
-    def mode_switch_parameters(self) -> tuple[tuple[str, Any], ...]:
-        """mode_switch_node's parameters, as (name, value) pairs."""
+    def mode_switch_parameters(self, realtime: bool = False) -> tuple[tuple[str, Any], ...]:
+        """mode_switch_node's parameters, as (name, value) pairs (``realtime``: judged on the
+        wall clock, with :data:`REALTIME_STALE_AFTER_S`)."""
         s = self.switch
+        timing: tuple[tuple[str, Any], ...] = (
+            (("realtime", True), ("switch.stale_after_s", REALTIME_STALE_AFTER_S))
+            if realtime
+            else ()
+        )
         return (
+            *timing,
             ("start_mode", self.start_mode.value),
             ("tanker_track_rad", self.scenario.tanker_track_rad),
             ("switch.rendezvous_controller", s.rendezvous_controller),
@@ -82,9 +93,17 @@ class MissionPlan:
             ("switch.time_limit_s", s.time_limit_s),
         )
 
-    def sim_parameters(self, scenario_file: Path) -> tuple[tuple[str, Any], ...]:
-        """sim_node's parameters besides its YAML: the scenario and the end of the run."""
-        return (("scenario_file", str(scenario_file)), ("end_hold_s", self.end_hold_s))
+    def sim_parameters(
+        self, scenario_file: Path, realtime: bool = False
+    ) -> tuple[tuple[str, Any], ...]:
+        """sim_node's parameters besides its YAML: the scenario, the end of the run, and
+        whether it steps on the wall clock instead of in lockstep."""
+        pacing: tuple[tuple[str, Any], ...] = (("lockstep", False),) if realtime else ()
+        return (
+            ("scenario_file", str(scenario_file)),
+            ("end_hold_s", self.end_hold_s),
+            *pacing,
+        )
 
     def drogue_parameters(self, scenario_file: Path) -> tuple[tuple[str, Any], ...]:
         """drogue_node's parameters besides its YAML."""

@@ -19,8 +19,10 @@ from refuel_core.frames import quat_flu_to_enu
 from refuel_core.params import param
 from refuel_core.records import ActuatorCommand as CommandRecord
 from refuel_core.records import AircraftState
+from refuel_core.rejections import command_problem
 from refuel_core.scenario import load_scenario_file
 from refuel_graph.executor import run
+from refuel_graph.lockstep import InputGate, RejectionReporter
 from refuel_graph.runtime import Node
 from refuel_msgs_py import convert, from_time_msg, to_time_msg
 from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, DrogueState, ModeStatus
@@ -32,6 +34,10 @@ from refuel_sim_node.jsbsim_plant import PlantParams
 from refuel_sim_node.receiver_sim import ReceiverSimulation
 
 NODE_NAME = "sim_node"
+#: The sim's inputs: the drogue's initial state, the mode switch's command and mode.
+DROGUE_TOPIC = "/drogue/state"
+COMMAND_TOPIC = "/receiver/actuator_cmd"
+MODE_TOPIC = "/refuel/mode"
 
 
 @dataclass(frozen=True)
@@ -74,11 +80,11 @@ class SimNode:
         self.pub_odom = n.create_publisher("nav_msgs/msg/Odometry", "/receiver/odom", qos.DEFAULT)
         self.pub_tanker = n.create_publisher("nav_msgs/msg/Odometry", "/tanker/odom", qos.DEFAULT)
         self.pub_tf = n.create_publisher(TFMessage, "/tf", qos.DEFAULT)
-        n.create_subscription(DrogueState, "/drogue/state", self._on_drogue, qos.DEFAULT)
-        n.create_subscription(
-            ActuatorCommand, "/receiver/actuator_cmd", self._on_command, qos.DEFAULT
-        )
-        n.create_subscription(ModeStatus, "/refuel/mode", self._on_mode, qos.DEFAULT)
+        self.gate = InputGate(n)
+        self.reporter = RejectionReporter(n, self.gate.counts)
+        n.create_subscription(DrogueState, DROGUE_TOPIC, self._on_drogue, qos.DEFAULT)
+        n.create_subscription(ActuatorCommand, COMMAND_TOPIC, self._on_command, qos.DEFAULT)
+        n.create_subscription(ModeStatus, MODE_TOPIC, self._on_mode, qos.DEFAULT)
         self._end_s = scenario.time_limit_s
         self._latest_command = self.sim.trim_command()
         # Lockstep: what has arrived for the current step (command, and whether its mode did).
@@ -92,7 +98,7 @@ class SimNode:
             n.create_timer(scenario.control_period_s, self._on_wall_tick)
 
     def _on_drogue(self, msg: DrogueState) -> None:
-        if self.sim.placed or msg.step != 0:
+        if self.sim.placed or msg.step != 0 or not self.gate.admit(DROGUE_TOPIC, msg):
             return
         drogue = convert.drogue_state_from_msg(msg)
         if drogue is None:
@@ -101,9 +107,16 @@ class SimNode:
         self._publish(self.sim.place(drogue.pos_ned_m, drogue.t_s))
 
     def _on_command(self, msg: ActuatorCommand) -> None:
-        if not self.sim.placed:
+        """Only this run's mode switch flies the receiver: a command of another run, or one no
+        actuator could mean (non-finite, implausible), is refused and counted and does not use
+        up the step (the plant keeps waiting for its own command)."""
+        if not self.sim.placed or not self.gate.admit(COMMAND_TOPIC, msg):
             return
         command, _status = convert.command_from_msg(msg)
+        problem = command_problem(command)
+        if problem is not None:
+            self.gate.reject(COMMAND_TOPIC, problem)
+            return
         if not self.params.lockstep:
             self._latest_command = command
             return
@@ -113,6 +126,8 @@ class SimNode:
         self._try_advance()
 
     def _on_mode(self, msg: ModeStatus) -> None:
+        if not self.gate.admit(MODE_TOPIC, msg):
+            return
         if self.params.lockstep and (not self.sim.placed or msg.step != self.sim.step_index):
             return
         if msg.mode in (ModeStatus.MODE_CONTACT, ModeStatus.MODE_BREAKAWAY):
@@ -155,7 +170,10 @@ class SimNode:
         step = self.sim.step_index
         t = state.t_s
         self.pub_clock.publish(Clock(clock=to_time_msg(t)))
-        self.pub_state.publish(convert.aircraft_state_to_msg(state, step))
+        state_msg = convert.aircraft_state_to_msg(state, step)
+        state_msg.run_id = self.node.run_id
+        self.reporter.sim_time_s = t
+        self.pub_state.publish(state_msg)
         self.pub_odom.publish(
             convert.odometry_msg(
                 t,

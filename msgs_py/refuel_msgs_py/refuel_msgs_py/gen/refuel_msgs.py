@@ -39,6 +39,7 @@ class ActuatorCommand(IdlStruct, typename="refuel_msgs::msg::dds_::ActuatorComma
 
     header: _std_msgs.Header = _field(default_factory=_std_msgs.Header)
     step: _t.uint64 = 0
+    run_id: _t.uint64 = 0
     elevator_rad: _t.float64 = 0.0
     aileron_rad: _t.float64 = 0.0
     rudder_rad: _t.float64 = 0.0
@@ -56,6 +57,7 @@ class AircraftState(IdlStruct, typename="refuel_msgs::msg::dds_::AircraftState_"
 
     header: _std_msgs.Header = _field(default_factory=_std_msgs.Header)
     step: _t.uint64 = 0
+    run_id: _t.uint64 = 0
     position_map_m: _geometry_msgs.Point = _field(default_factory=_geometry_msgs.Point)
     velocity_map_mps: _geometry_msgs.Vector3 = _field(default_factory=_geometry_msgs.Vector3)
     orientation_map: _geometry_msgs.Quaternion = _field(default_factory=_geometry_msgs.Quaternion)
@@ -86,6 +88,7 @@ class DockingEvent(IdlStruct, typename="refuel_msgs::msg::dds_::DockingEvent_"):
 
     header: _std_msgs.Header = _field(default_factory=_std_msgs.Header)
     step: _t.uint64 = 0
+    run_id: _t.uint64 = 0
     kind: _t.uint8 = 0
     success: bool = False
     miss_distance_m: _t.float64 = 0.0
@@ -102,6 +105,7 @@ class DrogueState(IdlStruct, typename="refuel_msgs::msg::dds_::DrogueState_"):
 
     header: _std_msgs.Header = _field(default_factory=_std_msgs.Header)
     step: _t.uint64 = 0
+    run_id: _t.uint64 = 0
     position_map_m: _geometry_msgs.Point = _field(default_factory=_geometry_msgs.Point)
     velocity_map_mps: _geometry_msgs.Vector3 = _field(default_factory=_geometry_msgs.Vector3)
     tension_attach_n: _t.float64 = 0.0
@@ -119,6 +123,7 @@ class GuidanceCommand(IdlStruct, typename="refuel_msgs::msg::dds_::GuidanceComma
 
     header: _std_msgs.Header = _field(default_factory=_std_msgs.Header)
     step: _t.uint64 = 0
+    run_id: _t.uint64 = 0
     psi_dot_radps: _t.float64 = 0.0
     theta_dot_radps: _t.float64 = 0.0
     accel_mps2: _t.float64 = 0.0
@@ -137,6 +142,7 @@ class ModeStatus(IdlStruct, typename="refuel_msgs::msg::dds_::ModeStatus_"):
 
     header: _std_msgs.Header = _field(default_factory=_std_msgs.Header)
     step: _t.uint64 = 0
+    run_id: _t.uint64 = 0
     mode: _t.uint8 = 0
     active_controller: str = ""
     range_m: _t.float64 = 0.0
@@ -158,6 +164,7 @@ class SolverStatus(IdlStruct, typename="refuel_msgs::msg::dds_::SolverStatus_"):
 
     header: _std_msgs.Header = _field(default_factory=_std_msgs.Header)
     step: _t.uint64 = 0
+    run_id: _t.uint64 = 0
     status: _t.uint8 = 0
     solver: str = ""
     solve_time_ms: _t.float64 = 0.0

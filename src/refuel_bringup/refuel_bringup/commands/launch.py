@@ -1,4 +1,10 @@
-"""``refuel launch FILE [--duration-s S] [--ready-timeout-s S] [--print]``."""
+"""``refuel launch FILE [--duration-s S] [--ready-timeout-s S] [--out DIR] [--stall-timeout-s S]
+[--print]``.
+
+``--out`` is the bag folder of the launch's recorder (an existing non-empty folder is a usage
+error). The exit status is the process manager's (docs/exit-statuses.md): 0, 1, 3 a node died,
+4 a lockstep stall, 130/143 interrupted by SIGINT/SIGTERM.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +14,7 @@ import math
 import shlex
 
 from refuel_bringup.cli_errors import EXIT_USAGE, CliError
+from refuel_bringup.commands.mission import add_graph_arguments, with_graph_options
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -24,6 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--print", action="store_true", help="print the node command lines and exit"
     )
+    add_graph_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -41,8 +49,10 @@ def run(args: argparse.Namespace) -> int:
     except LaunchError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
     if args.print:
+        description = with_graph_options(description, None, args.stall_timeout_s)
         for node in description.nodes:
             print(f"{node.name}: {shlex.join(node.command())}")
         return 0
+    description = with_graph_options(description, args.out, args.stall_timeout_s)
     with ProcessManager(description) as manager:
         return manager.run(duration_s=args.duration_s)

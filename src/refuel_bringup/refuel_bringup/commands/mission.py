@@ -6,8 +6,17 @@ a plug-in flies in the generic ``controller_node`` and publishes ``/<its name>/a
 A controller that cannot be built is a usage error (exit status 2) naming it.
 
 Flies one docking run through the node graph (separate processes over DDS, lockstep), records
-it into ``bags/``, then evaluates the bag and prints the docking metrics (DESIGN §5); the summary
-is also written as ``summary.json`` inside the bag folder.
+it into ``--out`` (default ``bags/<scenario>_seed<seed>_<UTC>``; an existing non-empty folder is
+a usage error), then evaluates the bag and prints the docking metrics (DESIGN §5); the summary
+is also written as ``summary.json`` inside the bag folder. The summary shows the closure speed
+success is judged on (``closure_normal_mps``, along the capture plane's normal: the drogue's
+axis, computed from the bag) beside the closure along the tanker's X axis
+(``closure_tanker_x_mps``, the DockingEvent message's).
+
+A run stopped by SIGINT/SIGTERM is no docking result: the summary says ``"interrupted": true``
+and the time reached, and the command exits 130/143. A stall (no new lockstep step within
+``--stall-timeout-s``) exits 4 naming the nodes that have not answered, a node that died 3
+(docs/exit-statuses.md); the bag is closed either way and its summary says what happened.
 """
 
 from __future__ import annotations
@@ -15,21 +24,34 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import tempfile
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from refuel_bringup.cli_errors import EXIT_FAILURE, EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import (
+    EXIT_FAILURE,
+    EXIT_NODE_DIED,
+    EXIT_STALLED,
+    EXIT_USAGE,
+    CliError,
+)
 
 if TYPE_CHECKING:
     from refuel_bringup.orchestration.launch_file import LaunchDescription
+    from refuel_bringup.orchestration.process_manager import ProcessManager
 
 #: The mode switch's node and its parameter naming the docking controller's command source.
 MODE_SWITCH_NODE = "mode_switch_node"
 SWITCH_DOCKING_PARAMETER = "switch.docking_controller"
+#: The recorder's node and its parameter naming the bag folder.
+RECORDER_NODE = "recorder_node"
+RECORDER_OUTPUT_PARAMETER = "output"
+#: ``outcome`` of summary.json for each exit status of the launch (0: the run flew to its end).
+_OUTCOMES = {0: "completed", EXIT_STALLED: "stalled", EXIT_NODE_DIED: "node_died"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -54,6 +76,71 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME:=VALUE",
         help="scenario parameter override, e.g. -p time_limit_s:=30",
     )
+    add_graph_arguments(parser)
+
+
+def add_graph_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--out`` and ``--stall-timeout-s`` (``refuel mission`` and ``refuel launch``)."""
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="bag folder to record into (must not exist or be empty; default "
+        "bags/<scenario>_seed<seed>_<UTC>)",
+    )
+    parser.add_argument(
+        "--stall-timeout-s",
+        type=float,
+        default=None,
+        metavar="S",
+        help="end the run as stalled after this long without a new lockstep step [s] "
+        "(default: the launch description's, 20 s)",
+    )
+
+
+def prepare_out(out: Path) -> Path:
+    """``out`` made ready for the recorder (which creates the folder): a usage error when it
+    exists as a file or a non-empty folder; an empty folder is removed."""
+    if out.is_dir():
+        if any(out.iterdir()):
+            raise CliError(f"--out {out}: folder exists and is not empty", EXIT_USAGE)
+        out.rmdir()
+    elif out.exists():
+        raise CliError(f"--out {out}: exists and is not a folder", EXIT_USAGE)
+    return out
+
+
+def with_graph_options(
+    description: LaunchDescription, out: Path | None, stall_timeout_s: float | None
+) -> LaunchDescription:
+    """``description`` recording into ``out`` (every recorder node; a usage error when none
+    records) and with ``stall_timeout_s`` [s] (> 0); None leaves each unchanged."""
+    if stall_timeout_s is not None:
+        if not (math.isfinite(stall_timeout_s) and stall_timeout_s > 0):
+            raise CliError("--stall-timeout-s must be > 0", EXIT_USAGE)
+        description = replace(description, stall_timeout_s=stall_timeout_s)
+    if out is None:
+        return description
+    recorders = [n for n in description.nodes if n.name == RECORDER_NODE or n.stops_last]
+    if not recorders:
+        raise CliError("--out: this launch has no recorder node", EXIT_USAGE)
+    if len(recorders) > 1:
+        raise CliError("--out: this launch has several recorder nodes", EXIT_USAGE)
+    prepare_out(out)
+    nodes = tuple(
+        replace(
+            node,
+            parameters=(
+                *((k, v) for k, v in node.parameters if k != RECORDER_OUTPUT_PARAMETER),
+                (RECORDER_OUTPUT_PARAMETER, str(out)),
+            ),
+        )
+        if node in recorders
+        else node
+        for node in description.nodes
+    )
+    return replace(description, nodes=nodes)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -88,8 +175,9 @@ def run(args: argparse.Namespace) -> int:
             raise CliError(str(exc), EXIT_USAGE) from None
         assert description is not None
         description = _switch_listens_to(description, source)
-        recorder = next(n for n in description.nodes if n.name == "recorder_node")
-        bag = Path(dict(recorder.parameters)["output"])
+        description = with_graph_options(description, args.out, args.stall_timeout_s)
+        recorder = next(n for n in description.nodes if n.name == RECORDER_NODE)
+        bag = Path(dict(recorder.parameters)[RECORDER_OUTPUT_PARAMETER])
         print(
             f"refuel mission: scenario {scenario.name}, seed {scenario.seed}, "
             f"docking controller {scenario.docking_controller} (/{source}/actuator_cmd), "
@@ -98,37 +186,147 @@ def run(args: argparse.Namespace) -> int:
         )
         with ProcessManager(description) as manager:
             status = manager.run()
+    identity = {
+        "scenario": scenario.name,
+        "seed": scenario.seed,
+        "controller": scenario.docking_controller,
+        "controller_name": source,
+    }
     if status != 0:
-        raise CliError(
-            f"the node graph failed (exit status {status}); see the log above", EXIT_FAILURE
-        )
+        return _not_flown_to_the_end(bag, status, manager, identity)
     trace = trace_from_bag(bag, scenario.tanker_track_rad)
     metrics = compute_metrics(trace)
-    print(format_metrics(metrics))
+    closure_normal = closure_normal_from_bag(bag) if metrics.crossed else math.nan
+    print(_with_both_closures(format_metrics(metrics), metrics.crossed, closure_normal))
     plot = plot_run(
         trace,
         metrics,
         bag / "run.png",
         f"{scenario.name} seed {scenario.seed} {scenario.docking_controller}",
     )
-    summary = {
-        k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-        for k, v in metrics.as_dict().items()
-    }
-    (bag / "summary.json").write_text(
-        json.dumps(
-            {
-                "scenario": scenario.name,
-                "seed": scenario.seed,
-                "controller": scenario.docking_controller,
-                "controller_name": source,
-                **summary,
-            },
-            indent=2,
-        )
-    )
+    summary: dict[str, Any] = dict(metrics.as_dict())
+    summary["closure_tanker_x_mps"] = summary.pop("closure_speed_mps")
+    summary["closure_normal_mps"] = closure_normal
+    _write_summary(bag, {**identity, "interrupted": False, "outcome": "completed", **summary})
     print(f"bag: {bag}  (refuel bag info {bag}); plot: {plot}")
     return 0
+
+
+def _write_summary(bag: Path, summary: dict[str, Any]) -> None:
+    """``summary.json`` in the bag folder (non-finite numbers as null)."""
+    plain = {
+        k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+        for k, v in summary.items()
+    }
+    (bag / "summary.json").write_text(json.dumps(plain, indent=2))
+
+
+def _not_flown_to_the_end(
+    bag: Path, status: int, manager: ProcessManager, identity: dict[str, Any]
+) -> int:
+    """An interrupted (returns ``status``, 130/143) or failed run (raises CliError with
+    ``status``): a summary that says so, never a docking result."""
+    reached = _time_reached_s(bag)
+    interrupted = manager.interrupt_signal is not None
+    summary: dict[str, Any] = {**identity, "interrupted": interrupted, "t_reached_s": reached}
+    if interrupted:
+        assert manager.interrupt_signal is not None
+        name = signal.Signals(manager.interrupt_signal).name
+        summary.update(outcome="interrupted", signal=name)
+    else:
+        summary.update(outcome=_OUTCOMES.get(status, "failed"), failures=list(manager.failures))
+    if bag.is_dir():
+        _write_summary(bag, summary)
+    when = "before the run started" if reached is None else f"at t = {reached:.2f} s"
+    if interrupted:
+        print(f"interrupted {when} ({summary['signal']}): no docking result", flush=True)
+        if bag.is_dir():
+            print(f"bag (up to the stop): {bag}  (refuel bag info {bag})", flush=True)
+        return status
+    where = f"; bag (up to the failure): {bag}" if bag.is_dir() else ""
+    raise CliError(
+        f"the node graph failed {when} (exit status {status}): "
+        f"{'; '.join(manager.failures) or 'see the log above'}{where}",
+        status if status in (EXIT_STALLED, EXIT_NODE_DIED) else EXIT_FAILURE,
+    )
+
+
+def _time_reached_s(bag: Path) -> float | None:
+    """Sim time of the last state recorded in ``bag`` [s]; None when it holds none."""
+    from refuel_evaluation.metrics import trace_from_bag
+    from refuel_recording.bag_reader import BagError
+
+    if not bag.is_dir():
+        return None
+    try:
+        return float(trace_from_bag(bag).t_s[-1])
+    except (BagError, ValueError, OSError):
+        return None
+
+
+def _with_both_closures(text: str, crossed: bool, closure_normal_mps: float) -> str:
+    """format_metrics' text with its terminal-miss line naming both closure speeds."""
+    if not crossed:
+        return text
+    lines = text.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("terminal miss:"):
+            lines[i] = line.replace(" at closure ", " at closure along tanker X ")
+            lines.insert(
+                i + 1,
+                f"closure (judged):     {closure_normal_mps:.2f} m/s along the capture plane's "
+                "normal (the drogue axis)",
+            )
+            break
+    return "\n".join(lines)
+
+
+def closure_normal_from_bag(bag: Path) -> float:
+    """Closure speed [m/s] of the first crossing recorded in ``bag`` along the capture plane's
+    normal (what success is judged on; refuel_drogue_node.capture): with s_k the probe tip's
+    distance ahead of the plane at step k, along the drogue axis of step k (the x axis of
+    ``/drogue_pose`` points forward, against the axis), closure = (s_{k-1} - s_k) / dt for the
+    step k of the first contact/miss ``/refuel/event``. NaN when the bag lacks what it needs."""
+    import numpy as np
+    from refuel_core.frames import dcm_from_quat, enu_to_ned
+    from refuel_msgs_py.gen.refuel_msgs import DockingEvent
+    from refuel_recording.bag_reader import open_bag
+
+    crossing_kinds = (DockingEvent.KIND_CONTACT, DockingEvent.KIND_MISS)
+    probe: dict[int, tuple[float, Any]] = {}
+    drogue: dict[int, tuple[tuple[int, int], Any]] = {}
+    axis_at: dict[tuple[int, int], Any] = {}
+    event_step: int | None = None
+    topics = ["/receiver/state", "/drogue/state", "/drogue_pose", "/refuel/event"]
+    with open_bag(bag) as reader:
+        for m in reader.messages(topics=[t for t in topics if t in reader.topics]):
+            msg = m.message
+            if m.topic == "/refuel/event":
+                if event_step is None and msg.kind in crossing_kinds:
+                    event_step = int(msg.step)
+                continue
+            stamp = (int(msg.header.stamp.sec), int(msg.header.stamp.nanosec))
+            if m.topic == "/receiver/state":
+                p = msg.probe_tip_map_m
+                probe[int(msg.step)] = (stamp[0] + stamp[1] * 1e-9, enu_to_ned([p.x, p.y, p.z]))
+            elif m.topic == "/drogue/state":
+                p = msg.position_map_m
+                drogue[int(msg.step)] = (stamp, enu_to_ned([p.x, p.y, p.z]))
+            else:
+                q = msg.pose.orientation
+                forward_enu = dcm_from_quat([q.x, q.y, q.z, q.w])[:, 0]
+                axis_at[stamp] = -enu_to_ned(forward_enu)
+    if event_step is None:
+        return math.nan
+    ahead: list[tuple[float, float]] = []
+    for k in (event_step - 1, event_step):
+        if k not in probe or k not in drogue or drogue[k][0] not in axis_at:
+            return math.nan
+        t_k, tip = probe[k]
+        stamp, centre = drogue[k]
+        ahead.append((t_k, float(np.dot(tip - centre, axis_at[stamp]))))
+    (t_prev, s_prev), (t_now, s_now) = ahead
+    return (s_prev - s_now) / (t_now - t_prev) if t_now > t_prev else math.nan
 
 
 def _switch_listens_to(description: LaunchDescription, source: str) -> LaunchDescription:

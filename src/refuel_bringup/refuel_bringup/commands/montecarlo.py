@@ -9,14 +9,53 @@ process pool with a progress bar, or to a Ray cluster with ``--ray``. Writes ``r
 and ``package.module:callable`` specs. Each is checked here before any run (a plug-in is built
 once; one that cannot be built is a usage error, exit status 2, naming it); the workers then build
 their own controller from the same string, so nothing but the string crosses process boundaries.
+
+A campaign stopped by SIGINT (Ctrl-C) or SIGTERM stops its workers, writes nothing (no table
+that looks complete) and exits 130 / 143 (docs/exit-statuses.md).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import multiprocessing
+import signal
+import sys
+import threading
+from collections.abc import Iterator
 from pathlib import Path
+from types import FrameType
 
-from refuel_bringup.cli_errors import EXIT_USAGE, CliError
+from refuel_bringup.cli_errors import EXIT_USAGE, CliError, exit_status_of_signal
+
+
+class _CampaignInterruptedError(BaseException):
+    """A SIGINT/SIGTERM arrived while the campaign ran (``signum`` is which)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _interruptible() -> Iterator[None]:
+    """SIGINT/SIGTERM stop the pool's workers (a pool otherwise finishes its pending runs
+    before it lets go) and raise :class:`_CampaignInterruptedError` in the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, _frame: FrameType | None) -> None:
+        for child in multiprocessing.active_children():
+            child.terminate()
+        raise _CampaignInterruptedError(signum)
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -81,7 +120,19 @@ def run(args: argparse.Namespace) -> int:
         except ControllerError as exc:
             raise CliError(str(exc), EXIT_USAGE) from None
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    results = {name: run_campaign(scenario, name, seeds, args.workers, args.ray) for name in names}
+    try:
+        with _interruptible():
+            results = {
+                name: run_campaign(scenario, name, seeds, args.workers, args.ray)
+                for name in names
+            }
+    except _CampaignInterruptedError as exc:
+        print(
+            f"refuel montecarlo: interrupted by {exc}: campaign incomplete, nothing written "
+            f"to {args.out}",
+            file=sys.stderr,
+        )
+        return exit_status_of_signal(exc.signum)
     summaries = [summarise(r) for r in results.values()]
     table = markdown_table(summaries)
     out: Path = args.out

@@ -6,6 +6,8 @@ A launch file is YAML with one ``launch:`` map::
       name: demo                      # optional, for log lines
       ready_timeout_s: 30.0           # how long to wait for the graph to match
       stop_timeout_s: 5.0             # per stage of SIGINT -> SIGTERM -> SIGKILL
+      stall_timeout_s: 20.0           # lockstep watchdog: longest wall time without a new step
+                                      # (null: no watchdog)
       env: {RUST_LOG: warn}           # optional, added to every node's environment
       wait_for_topics: [/chatter]     # optional; default: every topic that the launched nodes
                                       # both publish and subscribe
@@ -19,6 +21,8 @@ A launch file is YAML with one ``launch:`` map::
           remaps: {/chatter: /chat}   # -r from:=to
           required: false             # if it exits, stop everything (exit status follows it)
           ros_node: true              # false: not a ROS node; do not wait for it in the graph
+          stop_last: false            # stopped after every other node (a recorder; always so
+                                      # for module refuel_recording.node)
           env: {}                     # extra environment for this node
 
 ``refuel launch NAME`` also accepts a name: ``demo`` is the shipped ``config/demo_launch.yaml``,
@@ -55,6 +59,12 @@ DEFAULT_READY_TIMEOUT_S = 30.0
 #: Default wait per stop stage (SIGINT, then SIGTERM, then SIGKILL) [s]: ROS 2 launch waits
 #: 5 s after SIGINT before escalating (launch's ``sigterm_timeout`` default).
 DEFAULT_STOP_TIMEOUT_S = 5.0
+#: Default longest wall time without a new lockstep step before the launch ends as stalled [s]:
+#: the sim re-sends a step every 0.5 s, and the slowest controller step is well under 1 s.
+DEFAULT_STALL_TIMEOUT_S = 20.0
+#: Module of the bag recorder: always stopped after the other nodes, so that the bag holds
+#: everything they published.
+RECORDER_MODULE = "refuel_recording.node"
 #: File name ending of the launch files ``refuel launch NAME`` finds in the shipped config.
 LAUNCH_SUFFIX = "_launch.yaml"
 #: A ``params_file`` naming a package's shipped configuration: ``package://<package>/<file>``.
@@ -72,10 +82,19 @@ _NODE_KEYS = frozenset(
         "required",
         "ros_node",
         "env",
+        "stop_last",
     }
 )
 _LAUNCH_KEYS = frozenset(
-    {"name", "ready_timeout_s", "stop_timeout_s", "env", "wait_for_topics", "nodes"}
+    {
+        "name",
+        "ready_timeout_s",
+        "stop_timeout_s",
+        "stall_timeout_s",
+        "env",
+        "wait_for_topics",
+        "nodes",
+    }
 )
 
 
@@ -97,6 +116,12 @@ class NodeSpec:
     required: bool = False
     ros_node: bool = True
     env: tuple[tuple[str, str], ...] = ()
+    stop_last: bool = False
+
+    @property
+    def stops_last(self) -> bool:
+        """Whether the node is stopped after all the others (``stop_last`` or the recorder)."""
+        return self.stop_last or self.module == RECORDER_MODULE
 
     def __post_init__(self) -> None:
         if (self.module is None) == (self.executable is None):
@@ -134,6 +159,7 @@ class LaunchDescription:
     env: tuple[tuple[str, str], ...] = ()
     wait_for_topics: tuple[str, ...] | None = None
     source: Path | None = None
+    stall_timeout_s: float | None = DEFAULT_STALL_TIMEOUT_S
 
     def __post_init__(self) -> None:
         if not self.nodes:
@@ -148,6 +174,11 @@ class LaunchDescription:
         ):
             if not (math.isfinite(value) and value > 0):
                 raise LaunchError(f"{self.source or self.name}: {label} must be > 0, got {value}")
+        stall = self.stall_timeout_s
+        if stall is not None and not (math.isfinite(stall) and stall > 0):
+            raise LaunchError(
+                f"{self.source or self.name}: stall_timeout_s must be > 0 or null, got {stall}"
+            )
 
 
 #: Turns a YAML file that is not a launch file (a scenario) into a launch description, or
@@ -250,7 +281,7 @@ def _node(where: str, base: Path, index: int, raw: Any) -> NodeSpec:
     if not isinstance(parameters, Mapping) or not all(isinstance(k, str) for k in parameters):
         raise _err(where, f"{field}.parameters", "expected a map of name: value")
     remaps = _str_map(where, f"{field}.remaps", raw.get("remaps"))
-    for flag in ("required", "ros_node"):
+    for flag in ("required", "ros_node", "stop_last"):
         if flag in raw and not isinstance(raw[flag], bool):
             raise _err(where, f"{field}.{flag}", "expected true or false")
     try:
@@ -265,6 +296,7 @@ def _node(where: str, base: Path, index: int, raw: Any) -> NodeSpec:
             required=bool(raw.get("required", False)),
             ros_node=bool(raw.get("ros_node", True)),
             env=_str_map(where, f"{field}.env", raw.get("env")),
+            stop_last=bool(raw.get("stop_last", False)),
         )
     except LaunchError as exc:
         raise _err(where, field, str(exc)) from None
@@ -309,6 +341,14 @@ def parse(doc: Any, source: Path) -> LaunchDescription:
             env=_str_map(where, "launch.env", body.get("env")),
             wait_for_topics=topics,
             source=source,
+            stall_timeout_s=(
+                None
+                if "stall_timeout_s" in body and body["stall_timeout_s"] is None
+                else _positive(
+                    where, "launch.stall_timeout_s", body.get("stall_timeout_s"),
+                    DEFAULT_STALL_TIMEOUT_S,
+                )
+            ),
         )
     except LaunchError as exc:
         raise LaunchError(f"launch file {where}: {exc}") from None

@@ -12,11 +12,20 @@
    topic, each launched subscription has a QoS-compatible publisher and each launched publisher
    a compatible subscription (:func:`readiness_problems`) — not a fixed sleep;
 4. supervises: a node that exits on its own is reported; a ``required`` node's exit stops all;
-5. stops the nodes on Ctrl-C / SIGTERM / ``duration_s`` / required exit: SIGINT, then SIGTERM,
-   then SIGKILL, each after ``stop_timeout_s``.
+   a lockstep watchdog (:class:`StallWatch`, when ``stall_timeout_s`` is set) follows the step
+   index of every lockstep message the launched nodes publish (AircraftState, DrogueState,
+   ActuatorCommand, ModeStatus) through the probe, and ends the run when no new step arrives
+   within ``stall_timeout_s`` of wall time, naming the topics (and nodes) that have not answered
+   the current step;
+5. stops the nodes on Ctrl-C / SIGTERM / ``duration_s`` / required exit / stall: SIGINT, then
+   SIGTERM, then SIGKILL, each after ``stop_timeout_s`` (each signal followed by SIGCONT, so a
+   stopped process can act on it); the nodes that stop last (the recorder) only after all the
+   others have ended, so the bag holds everything they published.
 
-:meth:`ProcessManager.run` returns the exit status: 0 when every node ended cleanly (exit 0 or
-stopped by us), 1 when a node died, the graph never became ready, or a node had to be killed.
+:meth:`ProcessManager.run` returns the exit status (docs/exit-statuses.md): 0 when every node
+ended cleanly (exit 0 or stopped by us); 128 + signal (130, 143) when a SIGINT/SIGTERM stopped
+the launch; 4 (``EXIT_STALLED``) on a lockstep stall; 3 (``EXIT_NODE_DIED``) when a node died;
+1 when the graph never became ready, a node could not start or had to be killed.
 """
 
 from __future__ import annotations
@@ -32,17 +41,39 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from types import FrameType, TracebackType
-from typing import IO, Protocol, TextIO
+from typing import IO, Protocol, TextIO, runtime_checkable
 
 from refuel_core.threads import single_thread_environment
 from refuel_graph.graph import EndpointInfo, GraphSnapshot
+from refuel_graph.qos import DEFAULT as DEFAULT_QOS
 from refuel_graph.qos import compatible
-from refuel_graph.runtime import Node
+from refuel_graph.runtime import Node, RawSample, Subscription
+from refuel_msgs_py import deserialize
 
+from refuel_bringup.cli_errors import (
+    EXIT_FAILURE,
+    EXIT_NODE_DIED,
+    EXIT_STALLED,
+    exit_status_of_signal,
+)
 from refuel_bringup.orchestration.launch_file import LaunchDescription, NodeSpec
 
-#: Exit status of a launch in which something went wrong.
-EXIT_FAILED = 1
+#: Exit status of a launch in which something went wrong (not a death, stall or interrupt).
+EXIT_FAILED = EXIT_FAILURE
+#: The lockstep messages (each carries its ``step``) and their rank in one step's chain
+#: sim -> drogue -> controllers -> mode switch (DESIGN §4). An ActuatorCommand published by a
+#: node that also publishes ModeStatus is the mode switch's (rank of ModeStatus).
+LOCKSTEP_TYPES: dict[str, int] = {
+    "refuel_msgs/msg/AircraftState": 0,
+    "refuel_msgs/msg/DrogueState": 1,
+    "refuel_msgs/msg/ActuatorCommand": 2,
+    "refuel_msgs/msg/ModeStatus": 3,
+}
+#: Rank of the messages that open a step (the sim's state): the step being flown.
+_STEP_OPENING_RANK = 0
+_MODE_STATUS_TYPE = "refuel_msgs/msg/ModeStatus"
+#: Most samples taken per watched topic and poll (only the latest one is decoded).
+_MAX_TAKE = 4096
 #: Poll period of the graph while waiting for readiness, and of the supervision loop [s].
 POLL_PERIOD_S = 0.1
 #: Linux prctl option that delivers a signal to a child when its parent dies (prctl(2)).
@@ -64,18 +95,153 @@ class GraphProbe(Protocol):
     def close(self) -> None: ...
 
 
+@runtime_checkable
+class StepProbe(Protocol):
+    """A probe that can also follow the step index of lockstep topics (the watchdog's input)."""
+
+    def watch(self, topic: str, ros_type: str) -> None: ...
+
+    def latest_steps(self) -> dict[str, int]: ...
+
+
 class _RuntimeProbe:
-    """Default probe: a hidden refuel_graph node that only listens to discovery."""
+    """Default probe: a hidden refuel_graph node that listens to discovery and, once the graph
+    is ready, to the lockstep topics the watchdog follows (raw samples: only the newest sample
+    of each poll is decoded, so the probe costs the run next to nothing)."""
 
     def __init__(self) -> None:
         self._node = Node(PROBE_NODE_NAME, [])
         self._node.__enter__()
+        self._subscriptions: list[tuple[Subscription, str]] = []
+        self._newest: dict[str, RawSample] = {}
+        self._steps: dict[str, int] = {}
 
     def snapshot(self) -> GraphSnapshot:
         return self._node.graph()
 
+    def watch(self, topic: str, ros_type: str) -> None:
+        def keep(sample: RawSample) -> None:
+            self._newest[topic] = sample
+
+        sub = self._node.create_subscription(ros_type, topic, keep, DEFAULT_QOS, raw=True)
+        self._subscriptions.append((sub, ros_type))
+
+    def latest_steps(self) -> dict[str, int]:
+        """Highest step seen on each watched topic (topics never heard from are absent)."""
+        for sub, ros_type in self._subscriptions:
+            sub.take_and_dispatch(_MAX_TAKE)
+            sample = self._newest.pop(sub.topic, None)
+            if sample is None:
+                continue
+            with contextlib.suppress(Exception):  # a sample we cannot read is no progress
+                step = int(deserialize(ros_type, sample.data).step)
+                self._steps[sub.topic] = max(step, self._steps.get(sub.topic, step))
+        return dict(self._steps)
+
     def close(self) -> None:
         self._node.__exit__(None, None, None)
+
+
+@dataclass(frozen=True)
+class WatchedTopic:
+    """A lockstep topic the watchdog follows: its chain rank and its launched publishers."""
+
+    topic: str
+    ros_type: str
+    rank: int
+    publishers: tuple[str, ...]
+
+
+def lockstep_topics(snapshot: GraphSnapshot, node_names: Sequence[str]) -> list[WatchedTopic]:
+    """The lockstep topics (:data:`LOCKSTEP_TYPES`) published by the launched ROS nodes
+    (fully qualified names), in chain order; empty when no launched node opens steps (no sim
+    among them: nothing to watch)."""
+    ours = {n.lstrip("/") for n in node_names}
+    by_topic: dict[str, tuple[str, set[str]]] = {}
+    for topic, info in snapshot.topics().items():
+        for e in info.publishers:
+            ros_type = e.ros_type or ""
+            if ros_type in LOCKSTEP_TYPES and e.node_name in ours:
+                by_topic.setdefault(topic, (ros_type, set()))[1].add(e.node_name)
+    mode_publishers = {
+        n for ros_type, nodes in by_topic.values() if ros_type == _MODE_STATUS_TYPE for n in nodes
+    }
+    watched = []
+    for topic, (ros_type, nodes) in by_topic.items():
+        rank = LOCKSTEP_TYPES[ros_type]
+        if nodes & mode_publishers:
+            rank = LOCKSTEP_TYPES[_MODE_STATUS_TYPE]
+        watched.append(WatchedTopic(topic, ros_type, rank, tuple(sorted(nodes))))
+    watched.sort(key=lambda w: (w.rank, w.topic))
+    if not any(w.rank == _STEP_OPENING_RANK for w in watched):
+        return []
+    return watched
+
+
+class StallWatch:
+    """Detects a lockstep stall from the highest step seen on each watched topic.
+
+    Progress is any watched topic reaching a step it had not reached (a re-sent step is not
+    progress). :meth:`update` answers True once ``timeout_s`` of wall time passed without
+    progress; :meth:`describe` then says which topics have not answered the current step.
+    """
+
+    def __init__(self, topics: Sequence[WatchedTopic], timeout_s: float, now_s: float) -> None:
+        self.topics = tuple(topics)
+        self.timeout_s = timeout_s
+        self._steps: dict[str, int] = {}
+        self._last_progress_s = now_s
+
+    def update(self, steps: dict[str, int], now_s: float) -> bool:
+        """Take the latest steps per topic at monotonic time ``now_s`` [s]; True when stalled."""
+        for w in self.topics:
+            step = steps.get(w.topic)
+            if step is not None and step > self._steps.get(w.topic, -1):
+                self._steps[w.topic] = step
+                self._last_progress_s = now_s
+        return now_s - self._last_progress_s >= self.timeout_s
+
+    @property
+    def current_step(self) -> int | None:
+        """The step being flown: the highest step the sim opened (None before step 0)."""
+        opened = [
+            self._steps[w.topic]
+            for w in self.topics
+            if w.rank == _STEP_OPENING_RANK and w.topic in self._steps
+        ]
+        return max(opened) if opened else None
+
+    def laggards(self) -> list[WatchedTopic]:
+        """Topics that have not answered the current step, in chain order (the first one is
+        where the chain is stuck; the later ones wait for it)."""
+        step = self.current_step
+        if step is None:
+            return [w for w in self.topics if w.rank == _STEP_OPENING_RANK]
+        return [w for w in self.topics if self._steps.get(w.topic, -1) < step]
+
+    def describe(self) -> str:
+        """One line: ``stalled at step 619: /ampc/actuator_cmd has not answered (ampc_node)``."""
+        step = self.current_step
+        wait = f"no new step for {self.timeout_s:g} s"
+        lagging = self.laggards()
+
+        def named(w: WatchedTopic) -> str:
+            return f"{w.topic} ({', '.join(w.publishers)})"
+
+        if step is None:
+            never = ", ".join(map(named, lagging))
+            return f"stalled before step 0 ({wait}): {never} never published"
+        if not lagging:
+            opening = [w for w in self.topics if w.rank == _STEP_OPENING_RANK]
+            return (
+                f"stalled at step {step} ({wait}): every node answered; "
+                f"{', '.join(map(named, opening))} has not opened step {step + 1}"
+            )
+        first, rest = lagging[0], lagging[1:]
+        text = f"stalled at step {step} ({wait}): {named(first)} has not answered"
+        if rest:
+            text += f"; waiting on it: {', '.join(map(named, rest))}"
+        return text
 
 
 def _load_libc() -> ctypes.CDLL | None:
@@ -203,6 +369,10 @@ class ProcessManager:
         self.processes: list[NodeProcess] = []
         self.ready = False
         self.failures: list[str] = []
+        #: The signal (SIGINT, SIGTERM) that stopped the launch, if one did.
+        self.interrupt_signal: int | None = None
+        #: The watchdog's description of a lockstep stall, if the run stalled.
+        self.stall: str | None = None
         self._stopped = False
 
     # -- output ------------------------------------------------------------------------------
@@ -312,31 +482,16 @@ class ProcessManager:
         self._stop_event.set()
 
     def stop(self) -> None:
-        """SIGINT, then SIGTERM, then SIGKILL, each after ``stop_timeout_s``; idempotent."""
+        """Stop every node, those that stop last (the recorder) after all the others: SIGINT,
+        then SIGTERM, then SIGKILL, each after ``stop_timeout_s``; idempotent."""
         if self._stopped:
             return
         self._stopped = True
         timeout = self.description.stop_timeout_s
-        stages = (
-            (signal.SIGINT, "SIGINT"),
-            (signal.SIGTERM, "SIGTERM"),
-            (signal.SIGKILL, "SIGKILL"),
-        )
-        for sig, label in stages:
-            alive = [p for p in self.processes if p.returncode is None]
-            if not alive:
-                break
-            for p in alive:
-                p.stop_requested = True
-                p.killed = sig is signal.SIGKILL
-                if sig is not signal.SIGINT:
-                    self.log(f"{p.spec.name} still running: sending {label}")
-                with contextlib.suppress(ProcessLookupError):
-                    p.popen.send_signal(sig)
-            deadline = time.monotonic() + timeout
-            for p in alive:
-                with contextlib.suppress(subprocess.TimeoutExpired):
-                    p.popen.wait(timeout=max(0.0, deadline - time.monotonic()))
+        first = [p for p in self.processes if not p.spec.stops_last]
+        last = [p for p in self.processes if p.spec.stops_last]
+        for wave in (first, last):
+            self._stop_wave(wave, timeout)
         for p in self.processes:
             with contextlib.suppress(subprocess.TimeoutExpired):
                 p.popen.wait(timeout=timeout)
@@ -348,6 +503,31 @@ class ProcessManager:
             with contextlib.suppress(Exception):
                 self._probe.close()
             self._probe = None
+
+    def _stop_wave(self, processes: Sequence[NodeProcess], timeout: float) -> None:
+        """SIGINT, SIGTERM, SIGKILL to ``processes``, each after ``timeout`` [s]; every signal is
+        followed by SIGCONT so that a stopped (SIGSTOP) process can act on it."""
+        stages = (
+            (signal.SIGINT, "SIGINT"),
+            (signal.SIGTERM, "SIGTERM"),
+            (signal.SIGKILL, "SIGKILL"),
+        )
+        for sig, label in stages:
+            alive = [p for p in processes if p.returncode is None]
+            if not alive:
+                break
+            for p in alive:
+                p.stop_requested = True
+                p.killed = sig is signal.SIGKILL
+                if sig is not signal.SIGINT:
+                    self.log(f"{p.spec.name} still running: sending {label}")
+                with contextlib.suppress(ProcessLookupError):
+                    p.popen.send_signal(sig)
+                    p.popen.send_signal(signal.SIGCONT)
+            deadline = time.monotonic() + timeout
+            for p in alive:
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    p.popen.wait(timeout=max(0.0, deadline - time.monotonic()))
 
     def __enter__(self) -> ProcessManager:
         return self
@@ -370,6 +550,8 @@ class ProcessManager:
 
         def handler(signum: int, _frame: FrameType | None) -> None:
             self.log(f"received {signal.Signals(signum).name}: stopping")
+            if self.interrupt_signal is None:
+                self.interrupt_signal = signum
             self.request_stop()
 
         previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -392,13 +574,39 @@ class ProcessManager:
                 self.stop()
         return self._exit_status()
 
+    def _watchdog(self) -> StallWatch | None:
+        """The lockstep watchdog, subscribed through the probe (after readiness, so that its
+        subscriptions cannot stand in for a node's in the readiness check); None when
+        ``stall_timeout_s`` is unset, the probe cannot follow topics, or nothing is lockstep."""
+        timeout = self.description.stall_timeout_s
+        probe = self._probe
+        if timeout is None or probe is None or not isinstance(probe, StepProbe):
+            return None
+        topics = lockstep_topics(probe.snapshot(), self._ros_node_names())
+        if not topics:
+            return None
+        for w in topics:
+            probe.watch(w.topic, w.ros_type)
+        self.log(
+            f"watchdog: a stall is no new step for {timeout:g} s on "
+            f"{', '.join(w.topic for w in topics)}"
+        )
+        return StallWatch(topics, timeout, time.monotonic())
+
     def _supervise(self, duration_s: float | None) -> None:
         end = None if duration_s is None else time.monotonic() + duration_s
         reported: set[str] = set()
+        watch = self._watchdog()
         while not self._stop_event.is_set():
             if end is not None and time.monotonic() >= end:
                 self.log(f"duration of {duration_s:g} s reached: stopping")
                 return
+            if watch is not None and isinstance(self._probe, StepProbe):
+                if watch.update(self._probe.latest_steps(), time.monotonic()):
+                    self.stall = watch.describe()
+                    self.failures.append(self.stall)
+                    self.log(f"{self.stall}: stopping the launch")
+                    return
             running = 0
             for p in self.processes:
                 rc = p.returncode
@@ -422,14 +630,25 @@ class ProcessManager:
             self._stop_event.wait(POLL_PERIOD_S)
 
     def _exit_status(self) -> int:
+        """Interrupted (128 + signal) over stalled over a node died over other failures."""
+        died = False
         for p in self.processes:
             rc = p.returncode
-            if p.died and not any(f.startswith(f"{p.spec.name} died") for f in self.failures):
-                self.failures.append(f"{p.spec.name} died (exit status {rc})")
+            if p.died:
+                died = True
+                if not any(f.startswith(f"{p.spec.name} died") for f in self.failures):
+                    self.failures.append(f"{p.spec.name} died (exit status {rc})")
             elif p.stop_requested and not p.killed and rc not in _CLEAN_STOP_STATUSES:
                 self.failures.append(f"{p.spec.name} exited with status {rc} while stopping")
+        if self.interrupt_signal is not None:
+            name = signal.Signals(self.interrupt_signal).name
+            problems = f" ({'; '.join(self.failures)})" if self.failures else ""
+            self.log(f"interrupted by {name}: every node stopped{problems}")
+            return exit_status_of_signal(self.interrupt_signal)
         if self.failures:
             self.log("failed: " + "; ".join(self.failures))
-            return EXIT_FAILED
+            if self.stall is not None:
+                return EXIT_STALLED
+            return EXIT_NODE_DIED if died else EXIT_FAILED
         self.log("all nodes stopped cleanly")
         return 0
