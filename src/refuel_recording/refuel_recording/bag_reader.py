@@ -16,6 +16,8 @@ Public API::
         for m in bag.messages(raw=True):                       # m.message is the CDR bytes
 
     summary = bag_summary("bags/run1")              # BagSummary; verify=True reads every chunk
+    mark = bag_integrity("bags/run1")               # complete / incomplete / repaired
+    if mark.partial: ...                            # not a whole run
 
 Every problem (missing path, not a bag, truncated by a killed recorder, corrupt chunk, CRC
 mismatch, undecodable message) is raised as :class:`BagError` with a one-line message that names
@@ -39,7 +41,9 @@ from rosbags.interfaces import Connection, MessageDefinitionFormat, Qos
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
+from refuel_recording.bag_writer import INTEGRITY_KEY, REPAIR_KEY_PREFIX, Integrity
 from refuel_recording.mcap_scan import FooterState, check_footer, scan_mcap
+from refuel_recording.mcap_storage import ROSBAG2_METADATA_KEY, ROSBAG2_METADATA_NAME
 
 #: Nanoseconds per second.
 NS_PER_S = 1_000_000_000
@@ -184,13 +188,17 @@ def _check_files(loc: _Location) -> None:
             raise BagError(loc.root, BagProblem.NOT_A_BAG, f"{mcap.name} is {check.state.value}")
         if check.state is FooterState.TRUNCATED:
             scan = scan_mcap(mcap, keep_messages=False)
-            damaged = f", {scan.damaged_chunks} damaged chunks" if scan.damaged_chunks else ""
+            damaged = (
+                f" ({scan.damaged_chunks} damaged or partly written chunks are lost)"
+                if scan.damaged_chunks
+                else ""
+            )
             raise BagError(
                 loc.root,
                 BagProblem.TRUNCATED,
                 f"{mcap.name} has no MCAP footer (recorder killed?); "
-                f"{scan.message_count} messages in {scan.complete_chunks} complete chunks"
-                f"{damaged} are recoverable with `refuel bag repair {loc.root}`",
+                f"{scan.message_count} messages in {scan.complete_chunks} complete chunks "
+                f"are recoverable with `refuel bag repair {loc.root}`{damaged}",
             )
         raise BagError(
             loc.root,
@@ -398,3 +406,131 @@ def _chunk_info(root: Path, mcap: Path) -> tuple[int, set[str]]:
         return 0, set()
     kinds = {c.compression or "none" for c in summary.chunk_indexes}
     return len(summary.chunk_indexes), kinds
+
+
+@dataclass(frozen=True)
+class BagIntegrity:
+    """How much of its run a bag holds (from :func:`bag_integrity`).
+
+    ``state`` is the :class:`~refuel_recording.bag_writer.Integrity` verdict and ``reason`` says
+    why in one line; ``custom_data`` is the bag's rosbag2 ``custom_data``; ``readable`` is false
+    when :func:`open_bag` refuses the file as it is (no MCAP summary: only ``refuel bag repair``
+    gets the sound chunks out).
+    """
+
+    path: Path
+    state: Integrity
+    reason: str
+    custom_data: Mapping[str, str]
+    readable: bool = True
+
+    @property
+    def partial(self) -> bool:
+        """True unless the bag is complete: its metrics would describe part of a run."""
+        return self.state is not Integrity.COMPLETE
+
+    @property
+    def repair_report(self) -> dict[str, str]:
+        """The ``refuel.repair.*`` entries of ``custom_data``, without the prefix."""
+        return {
+            k.removeprefix(REPAIR_KEY_PREFIX): v
+            for k, v in sorted(self.custom_data.items())
+            if k.startswith(REPAIR_KEY_PREFIX)
+        }
+
+
+def _yaml_custom_data(text: str) -> dict[str, str] | None:
+    """``custom_data`` of a rosbag2 metadata document (None: the text is not one)."""
+    import yaml
+
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return None
+    if isinstance(doc, dict) and "rosbag2_bagfile_information" in doc:
+        doc = doc["rosbag2_bagfile_information"]
+    if not isinstance(doc, dict):
+        return None
+    custom = doc.get("custom_data") or {}
+    if not isinstance(custom, dict):
+        return {}
+    return {str(k): str(v) for k, v in custom.items()}
+
+
+def _embedded_custom_data(mcap: Path) -> dict[str, str] | None:
+    """``custom_data`` from the MCAP's rosbag2 metadata record (None: the file has none)."""
+    from mcap.reader import make_reader
+
+    try:
+        with mcap.open("rb") as bio:
+            for record in make_reader(bio).iter_metadata():
+                if record.name == ROSBAG2_METADATA_NAME:
+                    return _yaml_custom_data(record.metadata.get(ROSBAG2_METADATA_KEY, ""))
+    except Exception:  # a metadata index that does not parse counts as no record
+        return None
+    return None
+
+
+def _marked(loc: _Location, custom: Mapping[str, str], fallback: str) -> BagIntegrity:
+    mark = custom.get(INTEGRITY_KEY, Integrity.COMPLETE.value)
+    if mark == Integrity.REPAIRED.value:
+        report = custom.get(f"{REPAIR_KEY_PREFIX}messages_lost")
+        lost = f"; {report} messages lost" if report is not None else ""
+        why = f"rebuilt by `refuel bag repair`{lost}"
+        return BagIntegrity(loc.root, Integrity.REPAIRED, why, custom)
+    if mark == Integrity.INCOMPLETE.value:
+        return BagIntegrity(loc.root, Integrity.INCOMPLETE, "marked incomplete", custom)
+    if mark != Integrity.COMPLETE.value:
+        why = f"unknown {INTEGRITY_KEY} mark {mark!r}"
+        return BagIntegrity(loc.root, Integrity.INCOMPLETE, why, custom)
+    if fallback:
+        return BagIntegrity(loc.root, Integrity.INCOMPLETE, fallback, custom)
+    return BagIntegrity(loc.root, Integrity.COMPLETE, "closed cleanly by its writer", custom)
+
+
+def bag_integrity(path: str | Path) -> BagIntegrity:
+    """Whether a bag holds its whole run: ``complete``, ``incomplete`` or ``repaired``.
+
+    *incomplete*: the writer never closed it (a ``.mcap`` without summary/footer, or a bag
+    folder without ``metadata.yaml``); *repaired*: ``refuel bag repair`` wrote it (its
+    ``custom_data`` says so); *complete*: otherwise (a bag without any mark, e.g. from
+    ``ros2 bag record``, counts as complete). Only the end of each file is read. Raises
+    :class:`BagError` for a bag that is missing, not a bag or damaged beyond these (corrupt
+    footer or summary, unreadable ``metadata.yaml``).
+    """
+    loc = _locate(Path(path))
+    for mcap in loc.mcap_files:
+        try:
+            check = check_footer(mcap)
+        except OSError as exc:
+            raise BagError(loc.root, BagProblem.MISSING, f"{mcap.name}: {exc.strerror}") from None
+        if check.state is FooterState.NOT_MCAP:
+            raise BagError(loc.root, BagProblem.NOT_A_BAG, f"{mcap.name} is {check.state.value}")
+        if check.state is FooterState.TRUNCATED:
+            why = (
+                f"{mcap.name} is truncated (no MCAP summary or footer: its writer did not "
+                "close it)"
+            )
+            return BagIntegrity(loc.root, Integrity.INCOMPLETE, why, {}, readable=False)
+        if check.state is not FooterState.OK:
+            raise BagError(
+                loc.root,
+                BagProblem.CORRUPT,
+                f"{mcap.name}: {check.state.value}; `refuel bag repair {loc.root}` keeps the "
+                "sound chunks",
+            )
+    if loc.has_metadata_yaml:
+        try:
+            text = (loc.root / "metadata.yaml").read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise BagError(loc.root, BagProblem.CORRUPT, f"metadata.yaml: {exc}") from None
+        custom = _yaml_custom_data(text)
+        if custom is None:
+            raise BagError(loc.root, BagProblem.CORRUPT, "metadata.yaml is unreadable")
+        return _marked(loc, custom, "")
+    embedded = _embedded_custom_data(loc.mcap_files[0])
+    if loc.root.is_dir():
+        fallback = "no metadata.yaml (its writer did not finish closing it)"
+    else:
+        fallback = "" if embedded is not None else "no rosbag2 metadata in the .mcap"
+    return _marked(loc, embedded or {}, fallback)

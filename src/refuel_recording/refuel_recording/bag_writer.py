@@ -21,6 +21,7 @@ Example::
 
 from __future__ import annotations
 
+import enum
 import math
 import threading
 from collections.abc import Mapping, Sequence
@@ -62,6 +63,26 @@ _QOS_INFINITE = QosTime(sec=9223372036, nsec=854775807)
 CDR_HEADER_BYTES = 4
 
 
+class Integrity(enum.Enum):
+    """How complete a bag is, as ``metadata.yaml`` ``custom_data[INTEGRITY_KEY]`` records it.
+
+    ``complete``: closed cleanly by its writer. ``repaired``: rebuilt by ``refuel bag repair``
+    from what was left of a damaged or unclosed bag (see the ``refuel.repair.*`` keys).
+    ``incomplete``: never closed (no ``metadata.yaml`` or no MCAP summary), never written as a
+    mark but what a reader concludes. Only ``complete`` bags hold a whole run.
+    """
+
+    COMPLETE = "complete"
+    INCOMPLETE = "incomplete"
+    REPAIRED = "repaired"
+
+
+#: ``custom_data`` key of the integrity mark (values: :class:`Integrity`).
+INTEGRITY_KEY = "refuel.integrity"
+#: Prefix of the ``custom_data`` keys of a repair's loss report.
+REPAIR_KEY_PREFIX = "refuel.repair."
+
+
 class BagWriterError(RuntimeError):
     """A bag cannot be created or written (message names the bag and the problem)."""
 
@@ -101,7 +122,10 @@ class BagWriter:
         chunk_size_bytes: uncompressed chunk size at which a chunk is finished and written.
         definitions: resolves a ROS type to ``(definition text, RIHS01 hash)``; the default asks
             the message layer, then rosbags' Jazzy typestore.
-        custom_data: string pairs stored in ``metadata.yaml``'s ``custom_data``.
+        custom_data: string pairs stored in ``metadata.yaml``'s ``custom_data`` (and in the
+            MCAP's rosbag2 metadata record). Unless it sets :data:`INTEGRITY_KEY`, the bag is
+            marked ``complete``: both are written only by a clean :meth:`close`, so a bag whose
+            writer died carries no mark (and no ``metadata.yaml``).
 
     Thread-safe: a lock serialises ``add_topic``/``write``/``flush``/``close``.
     """
@@ -127,7 +151,7 @@ class BagWriter:
         self.compression = compression
         self.chunk_size_bytes = chunk_size_bytes
         self._definitions = definitions
-        self._custom_data = dict(custom_data or {})
+        self._custom_data = {INTEGRITY_KEY: Integrity.COMPLETE.value, **(custom_data or {})}
         self._lock = threading.Lock()
         self._writer: Writer | None = None
         self._storage: McapStorage | None = None

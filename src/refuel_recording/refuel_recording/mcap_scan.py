@@ -485,7 +485,7 @@ def _scan_sequential(
         frame = _frame(buf, pos, size)
         damage: str | None = None
         if frame is None:
-            damage = "no valid record starts here"
+            damage = _unframed(buf, pos, size)
         elif frame.opcode == Opcode.CHUNK:
             try:
                 records = _chunk_records(bytes(buf[frame.body_start : frame.end]))
@@ -556,6 +556,16 @@ def _trailing_index_count(buf: _Buffer, lo: int, hi: int) -> int | None:
             return total
         pos = buf.find(marker, pos + 1, hi)
     return None
+
+
+def _unframed(buf: _Buffer, pos: int, end: int) -> str:
+    """Why no record is framed at ``pos`` (see :func:`_frame`)."""
+    opcode = buf[pos]
+    if opcode not in _KNOWN_OPCODES and opcode < CUSTOM_OPCODE_MIN:
+        return f"no record starts here (opcode byte 0x{opcode:02x})"
+    if pos + RECORD_HEADER_BYTES > end:
+        return "file ends inside a record header"
+    return f"{Opcode(opcode).name.lower()} record length runs past the end of the file"
 
 
 def _messages_in(frame: _Frame) -> int:

@@ -58,6 +58,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     repair = sub.add_parser("repair", help="rebuild a bag a killed recorder left behind")
     repair.add_argument("bag")
     repair.add_argument("-o", "--output", help="write the repaired bag here (default: in place)")
+    repair.add_argument(
+        "--json", action="store_true", help="machine-readable report of what was kept and lost"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -97,10 +100,11 @@ def _qos_text(qos: Any) -> str:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from refuel_recording import BagError, bag_summary
+    from refuel_recording.bag_reader import BagError, bag_integrity, bag_summary
 
     try:
         summary = bag_summary(args.bag, verify=not args.no_verify)
+        integrity = bag_integrity(args.bag)
     except BagError as exc:
         print(f"refuel bag info: error: {exc}", file=sys.stderr)
         return EXIT_BAD_BAG
@@ -117,6 +121,10 @@ def _info(args: argparse.Namespace) -> int:
             "chunk_count": summary.chunk_count,
             "compression": list(summary.compression),
             "verified": summary.verified,
+            "integrity": integrity.state.value,
+            "partial": integrity.partial,
+            "integrity_reason": integrity.reason,
+            "repair": integrity.repair_report,
             "topics": [
                 {
                     "topic": t.topic,
@@ -139,6 +147,7 @@ def _info(args: argparse.Namespace) -> int:
         f"Start:             {_stamp(summary.start_ns)}",
         f"End:               {_stamp(summary.end_ns)}",
         f"Messages:          {summary.message_count}",
+        f"Integrity:         {integrity.state.value} ({integrity.reason})",
     ]
     if summary.verified:
         comp = ", ".join(summary.compression) or "none"
@@ -167,13 +176,20 @@ def _repair(args: argparse.Namespace) -> int:
     except BagError as exc:
         print(f"refuel bag repair: error: {exc}", file=sys.stderr)
         return EXIT_BAD_BAG
-    damaged = f", {result.chunks_damaged} damaged chunks skipped" if result.chunks_damaged else ""
+    if args.json:
+        print(json.dumps(result.as_dict(), indent=2))
+        return 0
+    lost = f", {result.chunks_damaged} chunks lost" if result.chunks_damaged else ""
     print(
         f"repaired {result.output}: {result.messages_recovered} messages from "
-        f"{result.chunks_recovered} complete chunks{damaged}; topics: {', '.join(result.topics)}"
+        f"{result.chunks_recovered} sound chunks{lost}; topics: {', '.join(result.topics)}"
     )
-    if result.stop_reason:
-        print(f"  scan stopped: {result.stop_reason}")
+    print(
+        f"  marked refuel.integrity: repaired; messages lost: {result.messages_lost_text}"
+        + ("" if result.data_complete else " (the file ends early: its tail is unknown)")
+    )
+    for lost_range in result.lost:
+        print(f"  lost: {lost_range.describe()}")
     if result.backup is not None:
         print(f"  original kept as {result.backup}")
     return 0
