@@ -76,6 +76,8 @@ ROSDEP_KEYS: dict[str, str] = {
     "numba": "python3-numba-pip",
     "threadpoolctl": "python3-threadpoolctl-pip",
     "tqdm": "python3-tqdm-pip",
+    "zstandard": "python3-zstandard",
+    "lz4": "python3-lz4",
     "do_mpc": "python3-do-mpc-pip",
     "casadi": "python3-casadi-pip",
     "ray": "python3-ray-pip",

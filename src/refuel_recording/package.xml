@@ -7,9 +7,11 @@
   <maintainer email="maintainers@refuel.invalid">refuel maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>python3-lz4</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>refuel_core</exec_depend>
   <exec_depend>refuel_msgs_py</exec_depend>
   <exec_depend>refuel_graph</exec_depend>
