@@ -157,6 +157,9 @@ def test_mode_switch_decides_each_step_alike_in_any_arrival_order(
     # The graph's own mode switch parameters for this scenario (the mission plan).
     scenario = load_scenario("full", (f"seed:={FULL_SEED}", *WORLD))
     from_plan = _mode_switch_args(scenario)
+    # The recorded run's identity: the inputs are that run's, so the node must be too.
+    run_id = int(next(iter(rec["/receiver/state"].values())).run_id)
+    from_plan += ["-p", f"run_id:={run_id}"]
     os.environ["ROS_DOMAIN_ID"] = str(pick_domain_id())
     node = ModeSwitchNode(from_plan)
     try:

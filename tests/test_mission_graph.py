@@ -97,7 +97,7 @@ def test_evaluate_command_replays_the_bag(mission_bag: Path, tmp_path: Path) -> 
     summary = json.loads((mission_bag / "summary.json").read_text())
     assert row["rmse_y_m"] == pytest.approx(summary["rmse_y_m"])
     assert (mission_bag / "run.png").stat().st_size > 10_000
-    # A truncated copy of the bag is reported, not a traceback.
+    # A truncated copy of the bag is refused as partial (exit 3), not scored, not a traceback.
     damaged = tmp_path / "damaged"
     damaged.mkdir()
     mcap = next(mission_bag.glob("*.mcap"))
@@ -108,7 +108,7 @@ def test_evaluate_command_replays_the_bag(mission_bag: Path, tmp_path: Path) -> 
         text=True,
         timeout=120,
     )
-    assert proc.returncode == 1
+    assert proc.returncode == EXIT_PARTIAL_REFUSED
     assert "Traceback" not in proc.stdout + proc.stderr
     assert "truncated" in proc.stdout + proc.stderr
 

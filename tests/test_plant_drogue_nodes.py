@@ -107,18 +107,21 @@ def test_lockstep_topics_and_rejections(graph: tuple[Node, Executor, dict[str, l
         if step in answered:
             return
         answered.add(step)
-        bad = step == NAN_STEP
-        pub.publish(
-            ActuatorCommand(
-                header=latest.header,
-                step=step,
-                elevator_rad=math.nan if bad else latest.elevator_rad,
-                aileron_rad=0.0,
-                rudder_rad=0.0,
-                throttle=latest.throttle,
-                source="test",
+        # At NAN_STEP a NaN command comes first: the sim must refuse it without using up the
+        # step, and fly the finite command that follows it.
+        elevators = [math.nan, latest.elevator_rad] if step == NAN_STEP else [latest.elevator_rad]
+        for elevator in elevators:
+            pub.publish(
+                ActuatorCommand(
+                    header=latest.header,
+                    step=step,
+                    elevator_rad=elevator,
+                    aileron_rad=0.0,
+                    rudder_rad=0.0,
+                    throttle=latest.throttle,
+                    source="test",
+                )
             )
-        )
         pub_mode.publish(
             ModeStatus(header=latest.header, step=step, mode=ModeStatus.MODE_DOCKING)
         )
@@ -141,7 +144,7 @@ def test_lockstep_topics_and_rejections(graph: tuple[Node, Executor, dict[str, l
     assert clock_times[-1] >= STEPS * CONTROL_PERIOD_S - 1e-9
     ticks = np.array(clock_times) / CONTROL_PERIOD_S
     assert np.allclose(ticks, np.round(ticks), atol=1e-6)  # /clock only on step boundaries
-    # The NaN command was rejected: the surfaces stayed finite and the plant kept flying.
+    # The NaN command was refused: the surfaces stayed finite and the plant kept flying.
     after = [by_step[k] for k in range(NAN_STEP, STEPS + 1)]
     assert all(
         math.isfinite(s.elevator_rad) and abs(s.elevator_rad) <= math.radians(25.0) for s in after

@@ -63,6 +63,7 @@ REAL_JAZZY_HASHES = {
 CONTRACT: dict[str, list[tuple[str, str]]] = {
     "AircraftState": [
         ("header", "std_msgs/msg/Header"), ("step", "uint64"),
+        ("run_id", "uint64"),
         ("position_map_m", "geometry_msgs/msg/Point"),
         ("velocity_map_mps", "geometry_msgs/msg/Vector3"),
         ("orientation_map", "geometry_msgs/msg/Quaternion"),
@@ -75,30 +76,36 @@ CONTRACT: dict[str, list[tuple[str, str]]] = {
     ],
     "DrogueState": [
         ("header", "std_msgs/msg/Header"), ("step", "uint64"),
+        ("run_id", "uint64"),
         ("position_map_m", "geometry_msgs/msg/Point"),
         ("velocity_map_mps", "geometry_msgs/msg/Vector3"), ("tension_attach_n", "float64"),
         ("hose_points_map_m", "geometry_msgs/msg/Point[]"), ("engaged", "bool"),
     ],
     "GuidanceCommand": [
-        ("header", "std_msgs/msg/Header"), ("step", "uint64"), ("psi_dot_radps", "float64"),
+        ("header", "std_msgs/msg/Header"), ("step", "uint64"),
+        ("run_id", "uint64"), ("psi_dot_radps", "float64"),
         ("theta_dot_radps", "float64"), ("accel_mps2", "float64"),
     ],
     "ActuatorCommand": [
-        ("header", "std_msgs/msg/Header"), ("step", "uint64"), ("elevator_rad", "float64"),
+        ("header", "std_msgs/msg/Header"), ("step", "uint64"),
+        ("run_id", "uint64"), ("elevator_rad", "float64"),
         ("aileron_rad", "float64"), ("rudder_rad", "float64"), ("throttle", "float64"),
         ("source", "string"), ("saturated", "bool"), ("status", "uint8"),
     ],
     "ModeStatus": [
-        ("header", "std_msgs/msg/Header"), ("step", "uint64"), ("mode", "uint8"),
+        ("header", "std_msgs/msg/Header"), ("step", "uint64"),
+        ("run_id", "uint64"), ("mode", "uint8"),
         ("active_controller", "string"), ("range_m", "float64"), ("reason", "string"),
     ],
     "DockingEvent": [
-        ("header", "std_msgs/msg/Header"), ("step", "uint64"), ("kind", "uint8"),
+        ("header", "std_msgs/msg/Header"), ("step", "uint64"),
+        ("run_id", "uint64"), ("kind", "uint8"),
         ("success", "bool"), ("miss_distance_m", "float64"), ("closure_speed_mps", "float64"),
         ("miss_tanker_m", "geometry_msgs/msg/Vector3"), ("reason", "string"),
     ],
     "SolverStatus": [
-        ("header", "std_msgs/msg/Header"), ("step", "uint64"), ("status", "uint8"),
+        ("header", "std_msgs/msg/Header"), ("step", "uint64"),
+        ("run_id", "uint64"), ("status", "uint8"),
         ("solver", "string"), ("solve_time_ms", "float64"), ("iterations", "int32"),
         ("cost", "float64"), ("d_hat", "float64[]"), ("cycle_time_ms", "float64"),
         ("closure_ref_mps", "float64"), ("wave_offs", "uint32"),
