@@ -170,8 +170,8 @@ def test_mode_switch_decides_each_step_alike_in_any_arrival_order(
         handlers = {
             "/receiver/state": node._on_receiver,
             "/drogue/state": node._on_drogue,
-            "/sac/actuator_cmd": node._on_command,
-            "/ampc/actuator_cmd": node._on_command,
+            "/sac/actuator_cmd": lambda msg: node._on_command("sac", msg),
+            "/ampc/actuator_cmd": lambda msg: node._on_command("ampc", msg),
         }
         steps = sorted(rec["/receiver/actuator_cmd"])
         for k in steps:
