@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import signal
 import subprocess
 import sys
 import textwrap
@@ -13,6 +14,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from refuel_bringup.cli_errors import EXIT_NODE_DIED, EXIT_TERMINATED
 from refuel_bringup.orchestration import (
     LaunchDescription,
     LaunchError,
@@ -21,11 +23,11 @@ from refuel_bringup.orchestration import (
     load,
     readiness_problems,
 )
-from refuel_recording import open_bag
 from refuel_graph.graph import EndpointInfo, EndpointKind, GraphSnapshot, NodeInfo
 from refuel_graph.testing import demo_env, pick_domain_id
 
 from refuel_graph import qos
+from refuel_recording import open_bag
 
 TIMEOUT_S = 90
 #: A ROS node that joins the graph and dies with status 3 after a moment.
@@ -108,7 +110,7 @@ def test_required_node_death_stops_everything_nonzero(tmp_path: Path) -> None:
     start = time.monotonic()
     proc = _launch(path, env)  # no duration: it must end because the crasher died
     assert time.monotonic() - start < 30
-    assert proc.returncode == 1
+    assert proc.returncode == EXIT_NODE_DIED
     assert "[crasher] about to crash" in proc.stdout
     assert "crasher died (exit status 3)" in proc.stderr
     assert "crasher is required: stopping the launch" in proc.stderr
@@ -246,3 +248,41 @@ def test_shipped_demo_launch_file_parses() -> None:
     assert load("demo").source == path
     with pytest.raises(LaunchError, match="known: .*demo"):
         load("no_such_launch_name")
+
+
+def test_sigterm_stops_everything_recorder_last_and_exits_143(tmp_path: Path) -> None:
+    env = demo_env(pick_domain_id())
+    bag = tmp_path / "term_bag"
+    path = _write(tmp_path, {"launch": {
+        "name": "term",
+        "wait_for_topics": ["/chatter"],
+        "nodes": [
+            {"name": "recorder_node", "module": "refuel_recording.node",
+             "parameters": {"topics": ["/chatter"]}},
+            {"name": "talker", "module": "refuel_graph.demo", "args": ["talker"]},
+        ],
+    }})
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "refuel_bringup.cli", "launch", str(path), "--out", str(bag)],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    assert proc.stderr is not None
+    lines: list[str] = []
+    for line in iter(proc.stderr.readline, ""):
+        lines.append(line)
+        if "graph ready" in line:
+            break
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    _, rest = proc.communicate(timeout=TIMEOUT_S)
+    err = "".join(lines) + rest
+    assert proc.returncode == EXIT_TERMINATED, err[-3000:]
+    assert "received SIGTERM: stopping" in err and "interrupted by SIGTERM" in err
+    out_lines = err.splitlines()
+    talker_stop = next(i for i, x in enumerate(out_lines)
+                       if x.startswith("[talker] ") and "stopping on SIGINT" in x)
+    recorder_stop = next(i for i, x in enumerate(out_lines)
+                         if x.startswith("[recorder_node] ") and "stopping on" in x)
+    assert recorder_stop > talker_stop  # the recorder is stopped after the others
+    with open_bag(bag) as b:
+        assert b.topics["/chatter"].message_count > 0

@@ -39,7 +39,7 @@ class _CampaignInterruptedError(BaseException):
 
 @contextlib.contextmanager
 def _interruptible() -> Iterator[None]:
-    """SIGINT/SIGTERM stop the pool's workers (a pool otherwise finishes its pending runs
+    """SIGINT/SIGTERM kill the pool's workers (a pool otherwise finishes its pending runs
     before it lets go) and raise :class:`_CampaignInterruptedError` in the main thread."""
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -47,7 +47,7 @@ def _interruptible() -> Iterator[None]:
 
     def handler(signum: int, _frame: FrameType | None) -> None:
         for child in multiprocessing.active_children():
-            child.terminate()
+            child.kill()
         raise _CampaignInterruptedError(signum)
 
     previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
