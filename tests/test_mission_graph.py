@@ -11,11 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from refuel_mission.registry import make_controller
-from refuel_evaluation.metrics import compute_metrics, trace_from_bag
-from refuel_mission.inprocess import run_docking
+from refuel_bringup.commands.evaluate import EXIT_PARTIAL_REFUSED
 from refuel_core.scenarios import load_scenario
+from refuel_evaluation.metrics import compute_metrics, trace_from_bag
 from refuel_graph.testing import pick_domain_id
+from refuel_mission.inprocess import run_docking
+from refuel_mission.registry import make_controller
 
 TIME_LIMIT_S = 3.0
 CONTROL_PERIOD_S = 0.02
@@ -135,9 +136,9 @@ def test_the_controllers_fly_the_measured_drogue_in_graph_and_in_process(
     drogue's offset from it one period ago, plus 2 cm of noise), the controller flies it (its
     commands differ from the truth run's), and the in-process runner, measuring with the same
     seed, flies the same trajectory."""
-    from refuel_recording.bag_reader import open_bag
     from refuel_core.frames import enu_to_ned
     from refuel_core.sensing import PRESET_VALUES, SensingPreset
+    from refuel_recording.bag_reader import open_bag
 
     truth: dict[int, np.ndarray] = {}
     measured: dict[int, np.ndarray] = {}
