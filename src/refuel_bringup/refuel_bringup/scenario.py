@@ -19,7 +19,11 @@ from refuel_core.config_files import config_file
 from refuel_core.params import ParameterError
 from refuel_core.scenario import SCENARIO_SECTION, MissionPhase, ScenarioParams, load_scenario_file
 from refuel_drogue_node.node import MEASURED_TOPIC
-from refuel_mission.plan import plan_mission
+from refuel_mission.plan import (
+    plan_mission,
+    realtime_mode_switch_parameters,
+    realtime_sim_parameters,
+)
 from refuel_mission.registry import (
     AMPC_NAME,
     BASELINE_NAMES,
@@ -34,6 +38,9 @@ from refuel_bringup.orchestration.launch_file import LaunchDescription, LaunchEr
 
 #: Node of the controllers that are neither the AMPC nor a baseline (plug-ins).
 GENERIC_CONTROLLER_NODE = "controller_node"
+#: Node names of the plant and the mode switch in a mission launch.
+SIM_NODE_NAME = "sim_node"
+MODE_SWITCH_NODE_NAME = "mode_switch_node"
 #: Random bits of a run identity (refuel_graph.runtime.MAX_RUN_ID: a signed 64-bit int).
 RUN_ID_BITS = 63
 #: The truth the controllers subscribe to (remapped onto drogue_node's MEASURED_TOPIC).
@@ -132,7 +139,7 @@ def mission_launch(
             required=True,
         ),
         NodeSpec(
-            name="sim_node",
+            name=SIM_NODE_NAME,
             module="refuel_sim_node.node",
             params_file=config_file("refuel_sim_node", "sim_node.yaml"),
             parameters=plan.sim_parameters(scenario_file, realtime),
@@ -141,7 +148,7 @@ def mission_launch(
         controller_node(scenario, scenario_file),
         *rendezvous_nodes(scenario),
         NodeSpec(
-            name="mode_switch_node",
+            name=MODE_SWITCH_NODE_NAME,
             module="refuel_mission.mode_switch_node",
             parameters=plan.mode_switch_parameters(realtime),
             required=True,
@@ -155,6 +162,34 @@ def mission_launch(
     )
     stamped = tuple(replace(node, parameters=(*node.parameters, *identity)) for node in nodes)
     return LaunchDescription(nodes=stamped, name=f"mission_{scenario.name}", source=scenario_file)
+
+
+def realtime_launch(description: LaunchDescription) -> LaunchDescription:
+    """``description`` in real time: the sim paces itself on the wall clock instead of
+    lockstep, and the mode switch judges the controllers' and the drogue's staleness in wall
+    time (:data:`refuel_mission.plan.REALTIME_STALE_AFTER_S`), as a ROS 2 stack or hardware in
+    the loop needs. LaunchError when the launch has no sim_node or mode_switch_node."""
+    changes = {
+        SIM_NODE_NAME: dict(realtime_sim_parameters()),
+        MODE_SWITCH_NODE_NAME: dict(realtime_mode_switch_parameters()),
+    }
+    names = {node.name for node in description.nodes}
+    missing = sorted(set(changes) - names)
+    if missing:
+        raise LaunchError(f"--realtime needs {', '.join(missing)} in the launch")
+    nodes = tuple(
+        replace(
+            node,
+            parameters=(
+                *((k, v) for k, v in node.parameters if k not in changes[node.name]),
+                *changes[node.name].items(),
+            ),
+        )
+        if node.name in changes
+        else node
+        for node in description.nodes
+    )
+    return replace(description, nodes=nodes)
 
 
 def launch_description_from(path: Path, doc: Any) -> LaunchDescription | None:

@@ -92,7 +92,7 @@ class DrogueNode:
         self.reporter = RejectionReporter(n, self.gate.counts)
         n.create_subscription(AircraftState, RECEIVER_TOPIC, self._on_receiver, qos.DEFAULT)
         self._announce = n.create_timer(self.params.announce_period_s, self._on_announce)
-        self._initial = self._messages(0, None, None)
+        self._initial = self._messages(0, None)
 
     def _on_announce(self) -> None:
         for publisher, msg in self._initial:
@@ -116,14 +116,16 @@ class DrogueNode:
         t_s = from_time_msg(msg.header.stamp)
         self.reporter.sim_time_s = t_s
         result = self.hose.tick(t_s, receiver)
-        messages = self._messages(step, result.capture, receiver)
+        messages = self._messages(step, receiver)
+        # Events go out once: a replayed step re-sends the states, never the event.
+        events: list[tuple[Publisher, Any]] = []
+        if result.capture is not None:
+            events.append((self.pub_event, docking_event_msg(result.capture, step)))
         if result.release is not None:
-            messages.append((self.pub_event, release_event_msg(result.release, step)))
-        self.outputs.publish(step, messages)
+            events.append((self.pub_event, release_event_msg(result.release, step)))
+        self.outputs.publish(step, messages, once=events)
 
-    def _messages(
-        self, step: int, capture: CaptureEvent | None, receiver: AircraftRecord | None
-    ) -> list[tuple[Publisher, Any]]:
+    def _messages(self, step: int, receiver: AircraftRecord | None) -> list[tuple[Publisher, Any]]:
         state = self.hose.state()
         # The drogue faces forward, against its aft-pointing axis.
         orientation = quat_from_dcm(rotation_from_forward(-ned_to_enu(self.hose.drogue_axis_ned())))
@@ -147,8 +149,6 @@ class DrogueNode:
                 measured = replace(state, pos_ned_m=np.full(3, np.nan))
             msg = convert.drogue_state_to_msg(measured, step, self.hose.engaged)
             out.append((self.pub_measured, msg))
-        if capture is not None:
-            out.append((self.pub_event, docking_event_msg(capture, step)))
         return out
 
 

@@ -60,11 +60,18 @@ class StepOutputs:
             for publisher, msg in self._outputs:
                 publisher.publish(msg)
 
-    def publish(self, step: int, outputs: list[tuple[Publisher, Any]]) -> None:
-        """Publish the outputs computed for ``step`` and remember them."""
+    def publish(
+        self,
+        step: int,
+        outputs: list[tuple[Publisher, Any]],
+        once: list[tuple[Publisher, Any]] | None = None,
+    ) -> None:
+        """Publish the outputs computed for ``step`` and remember them for replay; ``once``
+        (events: a breakaway, a capture) goes out now and is never replayed, so a duplicate
+        input cannot record the same event twice."""
         self.step = step
         self._outputs = outputs
-        for publisher, msg in outputs:
+        for publisher, msg in [*outputs, *(once or [])]:
             if hasattr(msg, "run_id"):
                 msg.run_id = self.run_id
             publisher.publish(msg)

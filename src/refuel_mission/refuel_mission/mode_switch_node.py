@@ -15,6 +15,7 @@ after the step's decision, as in :func:`refuel_mission.inprocess.run_mission`.
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 import time
@@ -109,7 +110,7 @@ class ModeSwitchNode:
             n.create_subscription(
                 ActuatorCommand,
                 command_topic(name),
-                lambda msg, name=name: self._on_command(name, msg),
+                functools.partial(self._on_command, name),
                 qos.DEFAULT,
             )
 
@@ -236,8 +237,9 @@ class ModeSwitchNode:
                 ),
             )
         )
+        events: list[tuple[Publisher, Any]] = []
         if decision.changed and decision.mode is Mode.BREAKAWAY:
-            outputs.append(
+            events.append(
                 (
                     self.pub_event,
                     DockingEvent(
@@ -249,7 +251,7 @@ class ModeSwitchNode:
                     ),
                 )
             )
-        self.outputs.publish(step, outputs)
+        self.outputs.publish(step, outputs, once=events)
 
     def _forget_before(self, step: int) -> None:
         tables: list[dict[int, Any]] = [

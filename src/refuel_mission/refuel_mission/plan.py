@@ -36,8 +36,9 @@ from refuel_mission.mode_switch import ModeSwitchParams
 RENDEZVOUS_CONTROLLER = "sac"
 #: Real time: wall-clock age after which a controller's command or the drogue is stale [s].
 #: A dead controller must be broken away from within 100 ms of its last valid command (issue
-#: 17): 80 ms of silence plus at most one 20 ms control period until the switch's next decision.
-REALTIME_STALE_AFTER_S = 0.08
+#: 17): 60 ms of silence (three 20 ms periods: a healthy controller answers every period) plus at
+#: most one period until the switch's next decision leaves 20 ms for the DDS hops.
+REALTIME_STALE_AFTER_S = 0.06
 #: Placeholder scenario file for reading a node YAML whose scenario comes from the plan itself.
 _PLAN_SCENARIO_FILE = "<mission plan>"
 
@@ -78,11 +79,7 @@ class MissionPlan:
         """mode_switch_node's parameters, as (name, value) pairs (``realtime``: judged on the
         wall clock, with :data:`REALTIME_STALE_AFTER_S`)."""
         s = self.switch
-        timing: tuple[tuple[str, Any], ...] = (
-            (("realtime", True), ("switch.stale_after_s", REALTIME_STALE_AFTER_S))
-            if realtime
-            else ()
-        )
+        timing = realtime_mode_switch_parameters() if realtime else ()
         return (
             *timing,
             ("start_mode", self.start_mode.value),
@@ -98,7 +95,7 @@ class MissionPlan:
     ) -> tuple[tuple[str, Any], ...]:
         """sim_node's parameters besides its YAML: the scenario, the end of the run, and
         whether it steps on the wall clock instead of in lockstep."""
-        pacing: tuple[tuple[str, Any], ...] = (("lockstep", False),) if realtime else ()
+        pacing = realtime_sim_parameters() if realtime else ()
         return (
             ("scenario_file", str(scenario_file)),
             ("end_hold_s", self.end_hold_s),
@@ -108,6 +105,16 @@ class MissionPlan:
     def drogue_parameters(self, scenario_file: Path) -> tuple[tuple[str, Any], ...]:
         """drogue_node's parameters besides its YAML."""
         return (("scenario_file", str(scenario_file)),)
+
+
+def realtime_sim_parameters() -> tuple[tuple[str, Any], ...]:
+    """sim_node in real time: stepped by its wall-clock timer, never waiting for a command."""
+    return (("lockstep", False),)
+
+
+def realtime_mode_switch_parameters() -> tuple[tuple[str, Any], ...]:
+    """mode_switch_node in real time: staleness on the wall clock, REALTIME_STALE_AFTER_S (60 ms)."""
+    return (("realtime", True), ("switch.stale_after_s", REALTIME_STALE_AFTER_S))
 
 
 def plan_mission(

@@ -49,10 +49,12 @@ def run(args: argparse.Namespace) -> int:
     except LaunchError as exc:
         raise CliError(str(exc), EXIT_USAGE) from None
     if args.print:
-        description = with_graph_options(description, None, args.stall_timeout_s)
+        description = with_graph_options(description, None, args.stall_timeout_s, args.realtime)
         for node in description.nodes:
             print(f"{node.name}: {shlex.join(node.command())}")
         return 0
-    description = with_graph_options(description, args.out, args.stall_timeout_s)
+    description = with_graph_options(
+        description, args.out, args.stall_timeout_s, args.realtime
+    )
     with ProcessManager(description) as manager:
         return manager.run(duration_s=args.duration_s)

@@ -90,6 +90,13 @@ def add_graph_arguments(parser: argparse.ArgumentParser) -> None:
         "bags/<scenario>_seed<seed>_<UTC>)",
     )
     parser.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the sim to the wall clock instead of lockstep (a command that is late is not "
+        "waited for; the mode switch judges staleness in wall time): for a ROS 2 stack or "
+        "hardware in the loop",
+    )
+    parser.add_argument(
         "--stall-timeout-s",
         type=float,
         default=None,
@@ -112,10 +119,22 @@ def prepare_out(out: Path) -> Path:
 
 
 def with_graph_options(
-    description: LaunchDescription, out: Path | None, stall_timeout_s: float | None
+    description: LaunchDescription,
+    out: Path | None,
+    stall_timeout_s: float | None,
+    realtime: bool = False,
 ) -> LaunchDescription:
     """``description`` recording into ``out`` (every recorder node; a usage error when none
-    records) and with ``stall_timeout_s`` [s] (> 0); None leaves each unchanged."""
+    records), with ``stall_timeout_s`` [s] (> 0) and, with ``realtime``, paced to the wall
+    clock (:func:`refuel_bringup.scenario.realtime_launch`); None/False leave each unchanged."""
+    if realtime:
+        from refuel_bringup.orchestration import LaunchError
+        from refuel_bringup.scenario import realtime_launch
+
+        try:
+            description = realtime_launch(description)
+        except LaunchError as exc:
+            raise CliError(str(exc), EXIT_USAGE) from None
     if stall_timeout_s is not None:
         if not (math.isfinite(stall_timeout_s) and stall_timeout_s > 0):
             raise CliError("--stall-timeout-s must be > 0", EXIT_USAGE)
@@ -175,7 +194,9 @@ def run(args: argparse.Namespace) -> int:
             raise CliError(str(exc), EXIT_USAGE) from None
         assert description is not None
         description = _switch_listens_to(description, source)
-        description = with_graph_options(description, args.out, args.stall_timeout_s)
+        description = with_graph_options(
+            description, args.out, args.stall_timeout_s, args.realtime
+        )
         recorder = next(n for n in description.nodes if n.name == RECORDER_NODE)
         bag = Path(dict(recorder.parameters)[RECORDER_OUTPUT_PARAMETER])
         print(

@@ -76,6 +76,10 @@ _MODE_STATUS_TYPE = "refuel_msgs/msg/ModeStatus"
 _MAX_TAKE = 4096
 #: Poll period of the graph while waiting for readiness, and of the supervision loop [s].
 POLL_PERIOD_S = 0.1
+#: After a required node died, the rest of the graph stays up this long before the launch stops
+#: [s], so that its safety reactions (the mode switch's breakaway on the stale stream, within
+#: 100 ms in real time) happen and are recorded.
+DEATH_GRACE_S = 0.5
 #: Linux prctl option that delivers a signal to a child when its parent dies (prctl(2)).
 _PR_SET_PDEATHSIG = 1
 #: Exit statuses of a node that stopped because we asked it to: 0, killed by SIGINT/SIGTERM
@@ -622,6 +626,8 @@ class ProcessManager:
                 else:
                     self.log(f"{p.spec.name} finished (exit status 0)")
                 if p.spec.required:
+                    if rc != 0:
+                        self._stop_event.wait(DEATH_GRACE_S)
                     self.log(f"{p.spec.name} is required: stopping the launch")
                     return
             if running == 0:

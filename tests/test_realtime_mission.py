@@ -1,0 +1,85 @@
+"""``refuel mission --realtime``: the sim paces itself to the wall clock, and when the docking
+controller dies the mode switch breaks away within 100 ms of its last command.
+
+The AMPC node of a real-time docking run is killed (SIGKILL) a few seconds into the approach;
+in the bag (receive times of the recorder) the first BREAKAWAY on ``/refuel/mode`` follows the
+last ``/ampc/actuator_cmd`` by at most 100 ms, with cause ``command_stale``; the launch ends
+with the node-died status naming the AMPC, and its bag is closed.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from refuel_bringup.cli_errors import EXIT_NODE_DIED
+from refuel_graph.testing import pick_domain_id
+from refuel_msgs_py.gen.refuel_msgs import ModeStatus
+from refuel_recording.bag_reader import open_bag
+
+SEED = 8086
+#: Wall time into the run at which the AMPC is killed [s] (the graph is ready by then).
+KILL_AFTER_S = 8.0
+#: The requirement (issue 17): breakaway within 100 ms of the last valid command [s].
+BREAKAWAY_WITHIN_S = 0.1
+_NS = 1e-9
+
+
+def _pid_of(module: str, domain: int) -> int | None:
+    """The process running ``python -m module`` with ROS_DOMAIN_ID=domain, if any."""
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes().split(b"\0")
+            environ = (entry / "environ").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if module.encode() in cmdline and f"ROS_DOMAIN_ID={domain}".encode() in environ:
+            return int(entry.name)
+    return None
+
+
+def test_dead_controller_breaks_away_within_100_ms(tmp_path: Path) -> None:
+    domain = pick_domain_id()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    out = tmp_path / "bag"
+    cmd = [sys.executable, "-m", "refuel_bringup.cli", "mission", "default", "--seed", str(SEED),
+           "--realtime", "--out", str(out), "-p", "time_limit_s:=30"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        ready = None
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if "graph ready" in line:
+                ready = time.monotonic()
+                break
+        assert ready is not None, "the graph never became ready"
+        time.sleep(KILL_AFTER_S)
+        pid = _pid_of("refuel_ampc_node.node", domain)
+        assert pid is not None, "no ampc_node process found"
+        os.kill(pid, signal.SIGKILL)
+        rest, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == EXIT_NODE_DIED, rest[-3000:]
+    assert "ampc_node died" in rest
+    last_command_ns = None
+    breakaway: tuple[int, str] | None = None
+    with open_bag(out) as bag:
+        for m in bag.messages(topics=["/ampc/actuator_cmd", "/refuel/mode"]):
+            if m.topic == "/ampc/actuator_cmd":
+                last_command_ns = m.log_time_ns
+            elif m.message.mode == ModeStatus.MODE_BREAKAWAY and breakaway is None:
+                breakaway = (m.log_time_ns, m.message.reason)
+    assert last_command_ns is not None and breakaway is not None, "no breakaway recorded"
+    delay_s = (breakaway[0] - last_command_ns) * _NS
+    assert breakaway[1] == "command_stale"
+    print(f"breakaway {delay_s * 1e3:.1f} ms after the last AMPC command")
+    assert 0.0 < delay_s <= BREAKAWAY_WITHIN_S, f"breakaway {delay_s * 1e3:.0f} ms after"
