@@ -16,9 +16,10 @@ from mcap.data_stream import ReadDataStream
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message
 from mcap.stream_reader import breakup_chunk
-from refuel_recording import BagError, BagWriter, Compression, bag_summary, open_bag
 from refuel_recording.bag_reader import BagProblem
 from refuel_recording.repair import repair_bag
+
+from refuel_recording import BagError, BagWriter, Compression, bag_summary, open_bag
 
 SEED = 7
 N = 600

@@ -11,11 +11,12 @@ import refuel_msgs_py as msgs
 from mcap.reader import make_reader
 from mcap.stream_reader import get_chunk_data_stream
 from mcap_ros2.decoder import DecoderFactory
-from refuel_recording import BagError, BagWriter, BagWriterError, Compression, open_bag
 from refuel_recording.bag_reader import BagProblem, bag_summary
 from refuel_recording.bag_writer import offered_qos
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability, QosReliability
+
+from refuel_recording import BagError, BagWriter, BagWriterError, Compression, open_bag
 
 SEED = 20240611
 BASE_NS = 1_700_000_000_000_000_000

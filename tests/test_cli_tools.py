@@ -12,11 +12,11 @@ from pathlib import Path
 
 import pytest
 import refuel_msgs_py as msgs
-from refuel_recording import BagWriter
-from refuel_recording.bag_writer import offered_qos
 from refuel_graph.testing import demo_env, pick_domain_id, spawn_demo, stop
+from refuel_recording.bag_writer import offered_qos
 
 from refuel_bringup import bench, cli
+from refuel_recording import BagWriter
 
 TIMEOUT_S = 60
 TALKER_RATE_HZ = 20.0

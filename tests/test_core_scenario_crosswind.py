@@ -9,10 +9,10 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from refuel_core.scenarios import load_scenario
 from refuel_core.frames import ned_to_tanker
 from refuel_core.params import ParameterError, build
 from refuel_core.scenario import ScenarioParams
+from refuel_core.scenarios import load_scenario
 from refuel_core.tanker import TankerTrack
 from refuel_core.wind import WindSource
 from refuel_core.wind.crosswind import CrosswindParams, TransientCrosswind

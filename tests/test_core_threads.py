@@ -6,8 +6,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from refuel_evaluation.campaign import map_with_progress
 from refuel_core.threads import SINGLE_THREAD_ENV, single_thread_environment
+from refuel_evaluation.campaign import map_with_progress
 
 #: Pool size of the test (the machines have two cores).
 WORKERS = 2

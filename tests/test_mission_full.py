@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from refuel_mission.registry import make_controller
-from refuel_mission.inprocess import run_mission
-from refuel_core.scenarios import load_scenario
 from refuel_core.records import Mode
+from refuel_core.scenarios import load_scenario
+from refuel_mission.inprocess import run_mission
+from refuel_mission.registry import make_controller
 from refuel_sac_node.policy import SHIPPED_POLICY_PATH
 
 #: Handover range of the mode switch [m] (paper §5: AMPC for the last 10 m).

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
 from refuel_core.records import ActuatorCommand, ControllerStatus, DrogueState, Mode
+from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
 
 SAC_CMD = ActuatorCommand(0.01, 0.02, 0.0, 0.7)
 AMPC_CMD = ActuatorCommand(-0.01, -0.02, 0.01, 0.65)

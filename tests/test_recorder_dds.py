@@ -12,13 +12,14 @@ import pytest
 import refuel_msgs_py as msgs
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from refuel_recording import BagError, bag_summary, open_bag
+from refuel_graph.testing import demo_env, pick_domain_id
 from refuel_recording.bag_reader import BagProblem
 from refuel_recording.load_publisher import sequence_of
 from refuel_recording.mcap_scan import scan_mcap
 from refuel_recording.repair import repair_bag
-from refuel_graph.testing import demo_env, pick_domain_id
 from rosbags.highlevel import AnyReader
+
+from refuel_recording import BagError, bag_summary, open_bag
 
 TOPIC = "/test/load"
 TIMEOUT_S = 60

@@ -20,13 +20,14 @@ from pathlib import Path
 import numpy as np
 from refuel_core.scenarios import load_scenario
 from refuel_evaluation.metrics import rejections_from_bag, trace_from_bag
-from refuel_graph import qos
 from refuel_graph.executor import Executor
 from refuel_graph.runtime import Node
 from refuel_graph.testing import pick_domain_id
 from refuel_mission.inprocess import run_docking
 from refuel_mission.registry import make_controller
 from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, AircraftState, DrogueState
+
+from refuel_graph import qos
 
 SEED = 31337
 TIME_LIMIT_S = 4.0

@@ -24,7 +24,10 @@ setup(
     install_requires=["setuptools"],
     tests_require=["pytest"],
     zip_safe=False,
-    description="ROS-free shared numerics: frames, units, configuration dataclasses, the shared wind field (Burnham-Hallock wake, frozen Dryden turbulence), controller protocol",
+    description=(
+        "ROS-free shared numerics: frames, units, configuration dataclasses, the shared"
+        " wind field (Burnham-Hallock wake, frozen Dryden turbulence), controller protocol"
+    ),
     license="Apache-2.0",
     entry_points={"console_scripts": []},
 )

@@ -24,7 +24,10 @@ setup(
     install_requires=["setuptools"],
     tests_require=["pytest"],
     zip_safe=False,
-    description="Lumped-mass hose-drogue dynamics in the shared wind field, bow wave and capture; publishes /drogue_pose",
+    description=(
+        "Lumped-mass hose-drogue dynamics in the shared wind field, bow wave and"
+        " capture; publishes /drogue_pose"
+    ),
     license="Apache-2.0",
     entry_points={"console_scripts": ['drogue_node = refuel_drogue_node.node:main']},
 )

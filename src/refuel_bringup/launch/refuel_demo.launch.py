@@ -5,8 +5,9 @@
 Starts the same processes as ``refuel launch config/demo_launch.yaml``: refuel_graph's demo
 talker and listener, and the MCAP recorder (a launch_ros ``Node``: the ``recorder_node``
 console script that colcon installs in ``lib/refuel_recording``), with the parameter files
-installed in ``share/refuel_bringup/config`` and ``share/refuel_recording/config``. The demo roles have no console script, so they run
-as ``python3 -m refuel_graph.demo ROLE`` with the same ``--ros-args`` a launch_ros Node passes.
+installed in ``share/refuel_bringup/config`` and ``share/refuel_recording/config``. The demo
+roles have no console script, so they run as ``python3 -m refuel_graph.demo ROLE`` with the same
+``--ros-args`` a launch_ros Node passes.
 
 NOT TESTED HERE: the machines this project is built on have no ROS 2 (rclpy and launch_ros are
 not installable from PyPI); ``refuel launch`` is the tested path.

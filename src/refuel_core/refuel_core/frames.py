@@ -80,7 +80,9 @@ def quat_from_dcm(r: npt.ArrayLike) -> FloatArray:
     tr = np.trace(m)
     if tr > 0.0:
         s = 2.0 * np.sqrt(tr + 1.0)
-        q = np.array([(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4])
+        q = np.array(
+            [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
+        )
     else:
         i = int(np.argmax(np.diag(m)))
         j, k = (i + 1) % 3, (i + 2) % 3
@@ -116,7 +118,8 @@ def quat_flu_to_enu(phi_rad: float, theta_rad: float, psi_rad: float) -> FloatAr
 
 
 def euler_ned_from_quat_enu(q_xyzw: npt.ArrayLike) -> FloatArray:
-    """Inverse of :func:`quat_flu_to_enu`: NED/FRD Euler angles (3,) [rad] of an ENU/FLU quaternion."""
+    """Inverse of :func:`quat_flu_to_enu`: NED/FRD Euler angles (3,) [rad] of an ENU/FLU
+    quaternion."""
     r_enu = dcm_from_quat(q_xyzw)
     return euler_from_dcm(_NED_TO_ENU @ r_enu @ _FRD_TO_FLU)
 

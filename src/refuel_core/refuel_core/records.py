@@ -44,7 +44,8 @@ class ActuatorCommand:
     def is_finite(self) -> bool:
         """True when every component is a finite number."""
         return all(
-            math.isfinite(x) for x in (self.elevator_rad, self.aileron_rad, self.rudder_rad, self.throttle)
+            math.isfinite(x)
+            for x in (self.elevator_rad, self.aileron_rad, self.rudder_rad, self.throttle)
         )
 
 

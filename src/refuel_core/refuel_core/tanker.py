@@ -1,4 +1,5 @@
-"""Kinematic tanker: straight, level flight at constant true airspeed (DESIGN §3: kinematic is fine).
+"""Kinematic tanker: straight, level flight at constant true airspeed (DESIGN §3: kinematic is
+fine).
 
 The air mass is at rest in the NED frame (turbulence and wake are perturbations), so the tanker's
 ground velocity equals its airspeed along its track.
@@ -31,7 +32,9 @@ class TankerTrack:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.airspeed_mps) and self.airspeed_mps > 0.0):
-            raise ValueError(f"tanker airspeed_mps must be positive and finite, got {self.airspeed_mps!r}")
+            raise ValueError(
+                f"tanker airspeed_mps must be positive and finite, got {self.airspeed_mps!r}"
+            )
         if not np.isfinite(self.altitude_m) or not np.isfinite(self.track_rad):
             raise ValueError("tanker altitude_m and track_rad must be finite")
 

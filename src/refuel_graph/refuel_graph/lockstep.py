@@ -26,7 +26,7 @@ from refuel_core.rejections import (
     RejectCause,
     RejectionCounts,
 )
-from refuel_msgs_py import convert
+from refuel_msgs_py.convert import header as header_msg
 from refuel_msgs_py.gen.diagnostic_msgs import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from refuel_graph import qos
@@ -105,7 +105,7 @@ def diagnostics_msg(node_name: str, counts: RejectionCounts, t_s: float) -> Diag
                for cause, n in counts.by_cause().items()]
     values += [KeyValue(key=key, value=str(n)) for key, n in counts.as_key_values().items()]
     return DiagnosticArray(
-        header=convert.header(t_s),
+        header=header_msg(t_s),
         status=[
             DiagnosticStatus(
                 level=DiagnosticStatus.WARN if total else DiagnosticStatus.OK,

@@ -113,7 +113,7 @@ def realtime_sim_parameters() -> tuple[tuple[str, Any], ...]:
 
 
 def realtime_mode_switch_parameters() -> tuple[tuple[str, Any], ...]:
-    """mode_switch_node in real time: staleness on the wall clock, REALTIME_STALE_AFTER_S (60 ms)."""
+    """mode_switch_node in real time: staleness on the wall clock (REALTIME_STALE_AFTER_S)."""
     return (("realtime", True), ("switch.stale_after_s", REALTIME_STALE_AFTER_S))
 
 
