@@ -96,10 +96,6 @@ def test_launch_of_a_scenario_without_parameters_names_it(tmp_path: Path) -> Non
     _assert_config_error(_refuel(tmp_path, "launch", str(path)), str(path), "ros__parameters")
 
 
-@pytest.mark.xfail(
-    reason="launch_file.load reads the file itself; it must use refuel_core.params.read_yaml_file",
-    strict=False,
-)
 def test_launch_of_a_binary_file_names_it(tmp_path: Path) -> None:
     path = tmp_path / "random.yaml"
     path.write_bytes(BINARY_BYTES)

@@ -30,8 +30,6 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import yaml
-
 from refuel_bringup.cli_errors import (
     EXIT_FAILURE,
     EXIT_NODE_DIED,
@@ -163,7 +161,7 @@ def with_graph_options(
 
 
 def run(args: argparse.Namespace) -> int:
-    from refuel_core.params import ParameterError
+    from refuel_core.params import ParameterError, dump_yaml
     from refuel_core.scenarios import load_scenario
     from refuel_evaluation.metrics import compute_metrics, format_metrics, trace_from_bag
     from refuel_evaluation.plots import plot_run
@@ -187,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(str(exc), EXIT_USAGE) from None
     with tempfile.TemporaryDirectory(prefix="refuel_mission_") as tmp:
         resolved = Path(tmp) / f"{scenario.name}.yaml"
-        resolved.write_text(yaml.safe_dump({"scenario": {"ros__parameters": _plain(scenario)}}))
+        resolved.write_text(dump_yaml({"scenario": {"ros__parameters": _plain(scenario)}}))
         try:
             description = launch_description_from(resolved, {"scenario": {}})
         except LaunchError as exc:

@@ -51,6 +51,7 @@ from typing import Any
 
 import yaml
 from refuel_core.config_files import ConfigFileNotFoundError, config_file
+from refuel_core.params import YamlFileError, load_yaml, read_yaml_file
 from refuel_core.scenarios import embedded_scenario_path, embedded_scenarios
 from refuel_graph.names import InvalidNameError, validate_node_name
 
@@ -195,7 +196,7 @@ def _yaml_scalar(value: Any) -> str:
 
 def _reads_back(text: str) -> bool:
     try:
-        return bool(yaml.safe_load(text) == text)
+        return bool(load_yaml(text) == text)
     except yaml.YAMLError:
         return False
 
@@ -405,14 +406,9 @@ def load(path: str | Path, resolvers: Sequence[Resolver] = ()) -> LaunchDescript
     name (see :func:`resolve`)."""
     source = resolve(path).resolve()
     try:
-        text = source.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise LaunchError(f"cannot read launch file {path}: {exc.strerror}") from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        first = str(exc).splitlines()[0] if str(exc) else "syntax error"
-        raise LaunchError(f"launch file {path} is not valid YAML: {first}") from None
+        doc = read_yaml_file(source)
+    except YamlFileError as exc:
+        raise LaunchError(f"launch file: {exc}") from None
     if isinstance(doc, Mapping) and "launch" in doc:
         return parse(doc, source)
     for resolver in resolvers:
