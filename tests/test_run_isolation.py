@@ -18,6 +18,7 @@ import threading
 from pathlib import Path
 
 import numpy as np
+from refuel_bringup.cli_errors import EXIT_DOMAIN_BUSY
 from refuel_core.scenarios import load_scenario
 from refuel_evaluation.metrics import rejections_from_bag, trace_from_bag
 from refuel_graph.executor import Executor
@@ -107,3 +108,72 @@ def test_foreign_writers_never_fly_the_receiver(tmp_path: Path) -> None:
     assert rejected["sim_node"]["foreign_run"] >= sent["command"] // 2
     assert rejected["mode_switch_node"]["foreign_run"] > 0
     assert rejected["baseline_node"]["foreign_run"] > 0
+
+
+def test_a_second_graph_on_the_domain_refuses_to_start(tmp_path: Path) -> None:
+    """Two ``refuel mission`` runs on one domain, the second started once the first flies:
+    the first flies on undisturbed (its trajectory is the in-process one), the second exits
+    with EXIT_DOMAIN_BUSY naming the domain and records nothing."""
+    domain = pick_domain_id()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    limit = f"time_limit_s:={TIME_LIMIT_S * 2}"
+    first_cmd = [sys.executable, "-m", "refuel_bringup.cli", "mission", "default", "--seed",
+                 str(SEED), "--controller", "pid", "-p", limit, "--out", str(tmp_path / "first")]
+    first = subprocess.Popen(first_cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+    try:
+        assert first.stdout is not None
+        for line in first.stdout:
+            if "graph ready" in line:
+                break
+        second = subprocess.run(
+            [sys.executable, "-m", "refuel_bringup.cli", "mission", "default", "--seed", "3",
+             "--controller", "pid", "-p", limit, "--out", str(tmp_path / "second")],
+            cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120,
+        )
+        rest, _ = first.communicate(timeout=240)
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert second.returncode == EXIT_DOMAIN_BUSY, second.stdout[-2000:] + second.stderr[-2000:]
+    assert f"ROS_DOMAIN_ID={domain}" in second.stdout + second.stderr
+    assert not (tmp_path / "second").exists()
+    assert first.returncode == 0, rest[-3000:]
+    graph = trace_from_bag(tmp_path / "first")
+    scenario = load_scenario(
+        "default", (f"seed:={SEED}", "docking_controller:=pid", limit)
+    )
+    local = run_docking(scenario, make_controller("pid", scenario))
+    assert np.max(np.abs(local.trace.rel_tanker_m - graph.rel_tanker_m)) < SAME_TRAJECTORY_TOL_M
+
+
+def test_two_graphs_started_together_never_mix(tmp_path: Path) -> None:
+    """Two ``refuel mission`` runs started at the same moment on one domain: neither hangs;
+    each either flies its own run undisturbed (trajectory equal to its in-process run) or gives
+    way with EXIT_DOMAIN_BUSY, and at least one flies."""
+    domain = pick_domain_id()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    limit = f"time_limit_s:={TIME_LIMIT_S}"
+    seeds = (SEED, SEED + 1)
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "refuel_bringup.cli", "mission", "default", "--seed",
+             str(seed), "--controller", "pid", "-p", limit, "--out", str(tmp_path / str(seed))],
+            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        )
+        for seed in seeds
+    ]
+    outputs = [p.communicate(timeout=300)[0] for p in procs]
+    flown = 0
+    for seed, proc, output in zip(seeds, procs, outputs, strict=True):
+        assert proc.returncode in (0, EXIT_DOMAIN_BUSY), output[-3000:]
+        if proc.returncode != 0:
+            continue
+        flown += 1
+        graph = trace_from_bag(tmp_path / str(seed))
+        scenario = load_scenario("default", (f"seed:={seed}", "docking_controller:=pid", limit))
+        local = run_docking(scenario, make_controller("pid", scenario))
+        assert local.trace.t_s.shape == graph.t_s.shape
+        assert np.max(np.abs(local.trace.rel_tanker_m - graph.rel_tanker_m)) < (
+            SAME_TRAJECTORY_TOL_M)
+    assert flown >= 1

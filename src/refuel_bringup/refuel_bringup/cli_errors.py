@@ -17,6 +17,9 @@ EXIT_USAGE = 2
 EXIT_NODE_DIED = 3
 #: Exit status of a launch whose lockstep stalled: no new step within ``stall_timeout_s``.
 EXIT_STALLED = 4
+#: Exit status of a launch that gave way to another refuel graph on the same ROS_DOMAIN_ID (it
+#: refused to start, or yielded when both started together).
+EXIT_DOMAIN_BUSY = 5
 #: Exit status after Ctrl-C (128 + SIGINT, the shell convention).
 EXIT_INTERRUPTED = 128 + signal.SIGINT
 #: Exit status after SIGTERM (128 + SIGTERM, the shell convention).

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from refuel_bringup.cli_errors import (
+    EXIT_DOMAIN_BUSY,
     EXIT_FAILURE,
     EXIT_NODE_DIED,
     EXIT_STALLED,
@@ -49,7 +50,12 @@ SWITCH_DOCKING_PARAMETER = "switch.docking_controller"
 RECORDER_NODE = "recorder_node"
 RECORDER_OUTPUT_PARAMETER = "output"
 #: ``outcome`` of summary.json for each exit status of the launch (0: the run flew to its end).
-_OUTCOMES = {0: "completed", EXIT_STALLED: "stalled", EXIT_NODE_DIED: "node_died"}
+_OUTCOMES = {
+    0: "completed",
+    EXIT_STALLED: "stalled",
+    EXIT_NODE_DIED: "node_died",
+    EXIT_DOMAIN_BUSY: "domain_busy",
+}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -266,7 +272,7 @@ def _not_flown_to_the_end(
     raise CliError(
         f"the node graph failed {when} (exit status {status}): "
         f"{'; '.join(manager.failures) or 'see the log above'}{where}",
-        status if status in (EXIT_STALLED, EXIT_NODE_DIED) else EXIT_FAILURE,
+        status if status in (EXIT_STALLED, EXIT_NODE_DIED, EXIT_DOMAIN_BUSY) else EXIT_FAILURE,
     )
 
 

@@ -47,10 +47,11 @@ from refuel_core.threads import single_thread_environment
 from refuel_graph.graph import EndpointInfo, GraphSnapshot
 from refuel_graph.qos import DEFAULT as DEFAULT_QOS
 from refuel_graph.qos import compatible
-from refuel_graph.runtime import Node, RawSample, Subscription
+from refuel_graph.runtime import RUN_ID, Node, RawSample, Subscription
 from refuel_msgs_py import deserialize
 
 from refuel_bringup.cli_errors import (
+    EXIT_DOMAIN_BUSY,
     EXIT_FAILURE,
     EXIT_NODE_DIED,
     EXIT_STALLED,
@@ -76,6 +77,12 @@ _MODE_STATUS_TYPE = "refuel_msgs/msg/ModeStatus"
 _MAX_TAKE = 4096
 #: Poll period of the graph while waiting for readiness, and of the supervision loop [s].
 POLL_PERIOD_S = 0.1
+#: How long the launch listens for another refuel graph on the domain before it starts [s]
+#: (loopback discovery takes well under a second).
+DOMAIN_CHECK_S = 1.0
+#: Topics only a refuel graph's sim and mode switch publish: a publisher of one of them before
+#: our nodes start is another graph.
+GRAPH_MARKER_TOPICS = ("/receiver/state", "/refuel/mode")
 #: After a required node died, the rest of the graph stays up this long before the launch stops
 #: [s], so that its safety reactions (the mode switch's breakaway on the stale stream, within
 #: 100 ms in real time) happen and are recorded.
@@ -107,6 +114,24 @@ class StepProbe(Protocol):
 
     def latest_steps(self) -> dict[str, int]: ...
 
+    def set_run_id(self, run_id: int | None) -> None: ...
+
+    def foreign_runs(self) -> set[int]: ...
+
+
+def launch_run_id(description: LaunchDescription) -> int | None:
+    """The ``run_id`` parameter the launch gives its nodes (None when it gives none)."""
+    for node in description.nodes:
+        for key, value in node.parameters:
+            if key == RUN_ID and isinstance(value, int) and not isinstance(value, bool):
+                return value
+    return None
+
+
+def domain_id_in_use() -> str:
+    """The domain this process's nodes join (``ROS_DOMAIN_ID``, default 0)."""
+    return os.environ.get("ROS_DOMAIN_ID", "0") or "0"
+
 
 class _RuntimeProbe:
     """Default probe: a hidden refuel_graph node that listens to discovery and, once the graph
@@ -117,15 +142,25 @@ class _RuntimeProbe:
         self._node = Node(PROBE_NODE_NAME, [])
         self._node.__enter__()
         self._subscriptions: list[tuple[Subscription, str]] = []
-        self._newest: dict[str, RawSample] = {}
+        self._pending: dict[str, list[RawSample]] = {}
         self._steps: dict[str, int] = {}
+        self._run_id: int | None = None
+        self._foreign: set[int] = set()
+
+    def set_run_id(self, run_id: int | None) -> None:
+        """Follow only the messages of run ``run_id`` (None: every message)."""
+        self._run_id = run_id
+
+    def foreign_runs(self) -> set[int]:
+        """Non-zero run identities of other graphs seen on the watched topics."""
+        return set(self._foreign)
 
     def snapshot(self) -> GraphSnapshot:
         return self._node.graph()
 
     def watch(self, topic: str, ros_type: str) -> None:
         def keep(sample: RawSample) -> None:
-            self._newest[topic] = sample
+            self._pending.setdefault(topic, []).append(sample)
 
         sub = self._node.create_subscription(ros_type, topic, keep, DEFAULT_QOS, raw=True)
         self._subscriptions.append((sub, ros_type))
@@ -134,12 +169,16 @@ class _RuntimeProbe:
         """Highest step seen on each watched topic (topics never heard from are absent)."""
         for sub, ros_type in self._subscriptions:
             sub.take_and_dispatch(_MAX_TAKE)
-            sample = self._newest.pop(sub.topic, None)
-            if sample is None:
-                continue
-            with contextlib.suppress(Exception):  # a sample we cannot read is no progress
-                step = int(deserialize(ros_type, sample.data).step)
-                self._steps[sub.topic] = max(step, self._steps.get(sub.topic, step))
+            for sample in self._pending.pop(sub.topic, []):
+                with contextlib.suppress(Exception):  # a sample we cannot read is no progress
+                    msg = deserialize(ros_type, sample.data)
+                    run_id = int(getattr(msg, "run_id", 0))
+                    if self._run_id is not None and run_id != self._run_id:
+                        if run_id:
+                            self._foreign.add(run_id)
+                        continue  # another graph's or a foreign writer's step is not ours
+                    step = int(msg.step)
+                    self._steps[sub.topic] = max(step, self._steps.get(sub.topic, step))
         return dict(self._steps)
 
     def close(self) -> None:
@@ -368,6 +407,10 @@ class ProcessManager:
         self._probe_factory = probe_factory or _RuntimeProbe
         self._python = python
         self._probe: GraphProbe | None = None
+        #: The launch's run identity (its nodes' ``run_id``), None for a launch without one.
+        self.run_id = launch_run_id(description)
+        #: Why this launch gave way to another refuel graph on the domain, if it did.
+        self.domain_busy: str | None = None
         self._lock = threading.Lock()
         self._stop_event = threading.Event()
         self.processes: list[NodeProcess] = []
@@ -569,6 +612,8 @@ class ProcessManager:
         """Start, wait for readiness, supervise, stop; returns the exit status."""
         with self._signals():
             try:
+                if self.run_id is not None and self._domain_taken():
+                    return self._exit_status()
                 self.start()
                 if self.processes and not self.failures:
                     self.wait_ready()
@@ -591,6 +636,7 @@ class ProcessManager:
             return None
         for w in topics:
             probe.watch(w.topic, w.ros_type)
+        probe.set_run_id(self.run_id)
         self.log(
             f"watchdog: a stall is no new step for {timeout:g} s on "
             f"{', '.join(w.topic for w in topics)}"
@@ -606,7 +652,10 @@ class ProcessManager:
                 self.log(f"duration of {duration_s:g} s reached: stopping")
                 return
             if watch is not None and isinstance(self._probe, StepProbe):
-                if watch.update(self._probe.latest_steps(), time.monotonic()):
+                steps = self._probe.latest_steps()
+                if self._yield_to(self._probe.foreign_runs()):
+                    return
+                if watch.update(steps, time.monotonic()):
                     self.stall = watch.describe()
                     self.failures.append(self.stall)
                     self.log(f"{self.stall}: stopping the launch")
@@ -635,6 +684,50 @@ class ProcessManager:
                 return
             self._stop_event.wait(POLL_PERIOD_S)
 
+    def _domain_taken(self) -> bool:
+        """Whether another refuel graph already runs on this DDS domain: a publisher of a
+        lockstep topic that is none of ours (ours have not started yet). Two graphs on one
+        domain would share /clock, /tf and /drogue_pose and fill each other's bags, so the
+        launch refuses to start (:data:`EXIT_DOMAIN_BUSY`)."""
+        if self._probe is None:
+            self._probe = self._probe_factory()
+        deadline = time.monotonic() + DOMAIN_CHECK_S
+        while time.monotonic() < deadline and not self._stop_event.is_set():
+            snapshot = self._probe.snapshot()
+            owners = sorted({
+                ep.node_name or "an unnamed participant"
+                for topic in GRAPH_MARKER_TOPICS
+                for ep in snapshot.publishers(topic)
+            })
+            if owners:
+                self.domain_busy = (
+                    f"another refuel graph is running on ROS_DOMAIN_ID={domain_id_in_use()} "
+                    f"({', '.join(owners)} publishing {' or '.join(GRAPH_MARKER_TOPICS)}); "
+                    "start this one on another domain (ROS_DOMAIN_ID=N)"
+                )
+                self.failures.append(self.domain_busy)
+                self.log(self.domain_busy)
+                return True
+            self._stop_event.wait(POLL_PERIOD_S)
+        return False
+
+    def _yield_to(self, foreign: set[int]) -> bool:
+        """Two graphs that started together on one domain (neither saw the other before it
+        started): the one with the larger run identity stops, the other flies on (its inputs
+        are isolated by run identity)."""
+        if self.run_id is None or not foreign or self.domain_busy:
+            return False
+        if self.run_id < min(foreign):
+            return False
+        self.domain_busy = (
+            f"another refuel graph (run {min(foreign)}) started on ROS_DOMAIN_ID="
+            f"{domain_id_in_use()} at the same time; this one (run {self.run_id}) yields: start "
+            "it on another domain (ROS_DOMAIN_ID=N)"
+        )
+        self.failures.append(self.domain_busy)
+        self.log(self.domain_busy)
+        return True
+
     def _exit_status(self) -> int:
         """Interrupted (128 + signal) over stalled over a node died over other failures."""
         died = False
@@ -653,6 +746,8 @@ class ProcessManager:
             return exit_status_of_signal(self.interrupt_signal)
         if self.failures:
             self.log("failed: " + "; ".join(self.failures))
+            if self.domain_busy is not None:
+                return EXIT_DOMAIN_BUSY
             if self.stall is not None:
                 return EXIT_STALLED
             return EXIT_NODE_DIED if died else EXIT_FAILED
