@@ -10,6 +10,7 @@ exactly, and the nodes' ``/diagnostics`` in the bag count the refusals.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import subprocess
@@ -108,6 +109,10 @@ def test_foreign_writers_never_fly_the_receiver(tmp_path: Path) -> None:
     assert rejected["sim_node"]["foreign_run"] >= sent["command"] // 2
     assert rejected["mode_switch_node"]["foreign_run"] > 0
     assert rejected["baseline_node"]["foreign_run"] > 0
+    # The run's summary shows them too, as printed.
+    summary = json.loads((bag / "summary.json").read_text())
+    assert summary["rejected_inputs"] == rejected
+    assert "rejected inputs:" in proc.stdout
 
 
 def test_a_second_graph_on_the_domain_refuses_to_start(tmp_path: Path) -> None:

@@ -169,7 +169,12 @@ def with_graph_options(
 def run(args: argparse.Namespace) -> int:
     from refuel_core.params import ParameterError, dump_yaml
     from refuel_core.scenarios import load_scenario
-    from refuel_evaluation.metrics import compute_metrics, format_metrics, trace_from_bag
+    from refuel_evaluation.metrics import (
+        compute_metrics,
+        format_metrics,
+        rejections_from_bag,
+        trace_from_bag,
+    )
     from refuel_evaluation.plots import plot_run
     from refuel_mission.registry import ControllerError, docking_source
 
@@ -232,9 +237,26 @@ def run(args: argparse.Namespace) -> int:
     summary: dict[str, Any] = dict(metrics.as_dict())
     summary["closure_tanker_x_mps"] = summary.pop("closure_speed_mps")
     summary["closure_normal_mps"] = closure_normal
+    rejections = rejections_from_bag(bag)
+    summary["rejected_inputs"] = rejections
+    print(_format_rejections(rejections))
     _write_summary(bag, {**identity, "interrupted": False, "outcome": "completed", **summary})
     print(f"bag: {bag}  (refuel bag info {bag}); plot: {plot}")
     return 0
+
+
+def _format_rejections(rejections: dict[str, dict[str, int]]) -> str:
+    """One line: the inputs every node refused (their /diagnostics reports), by cause."""
+    total = sum(counts.get("total", 0) for counts in rejections.values())
+    if not total:
+        return "rejected inputs:     none"
+    parts = []
+    for node, counts in sorted(rejections.items()):
+        causes = ", ".join(f"{cause} {n}" for cause, n in counts.items()
+                           if cause != "total" and n)
+        if causes:
+            parts.append(f"{node}: {causes}")
+    return f"rejected inputs:     {total} ({'; '.join(parts)})"
 
 
 def _write_summary(bag: Path, summary: dict[str, Any]) -> None:
