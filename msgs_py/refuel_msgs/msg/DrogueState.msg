@@ -9,3 +9,4 @@ geometry_msgs/Vector3 velocity_map_mps  # [m/s, map ENU] drogue inertial velocit
 float64 tension_attach_n              # [N, along the first link] hose tension at the tanker attach point
 geometry_msgs/Point[] hose_points_map_m  # [m, map ENU] lumped-mass positions, attach point first, drogue last
 bool engaged                          # [-] true while the probe is latched in the drogue
+bool valid                            # [-] false when there is no drogue state this step (a measurement that could not be formed): the numbers above are zero and must not be used

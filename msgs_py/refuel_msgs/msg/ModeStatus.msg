@@ -10,5 +10,5 @@ uint64 step                           # [-] lockstep step index of the decision
 uint64 run_id                         # [-] identity of the launch this message belongs to (random per launch; 0: outside any launch)
 uint8 mode                            # [-] one of the MODE_* constants above
 string active_controller              # [-] name of the controller whose command is forwarded to the plant
-float64 range_m                       # [m, map ENU] distance from the probe tip to the drogue
+float64 range_m                       # [m, map ENU] distance from the probe tip to the drogue; -1 when unknown (no valid drogue or probe state)
 string reason                         # [-] human-readable reason for the last mode change

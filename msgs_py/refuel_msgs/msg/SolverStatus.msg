@@ -15,8 +15,8 @@ uint8 status                          # [-] one of the STATUS_* constants above
 string solver                         # [-] QP solver name
 float64 solve_time_ms                 # [ms, wall clock] time spent in the QP solver
 int32 iterations                      # [-] solver iterations
-float64 cost                          # [-, QP objective units] optimal QP objective value
-float64[] d_hat                       # [state-derivative units of the prediction model] incremental-observer disturbance estimate
+float64 cost                          # [-, QP objective units] optimal QP objective value; 0 when the cycle solved no QP (status says why)
+float64[] d_hat                       # [state-derivative units of the prediction model] incremental-observer disturbance estimate; empty when it is not finite
 float64 cycle_time_ms                 # [ms, wall clock] whole MPC cycle: linearise, condense and solve
 float64 closure_ref_mps               # [m/s] planned closure speed along the tanker's track now; negative while waving off
 uint32 wave_offs                      # [-] wave-offs flown since the controller's reset

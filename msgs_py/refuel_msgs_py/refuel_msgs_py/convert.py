@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-
-from refuel_core import frames
 from refuel_core.records import ActuatorCommand as CommandRecord
 from refuel_core.records import AircraftState as AircraftRecord
 from refuel_core.records import ControllerStatus
 from refuel_core.records import DrogueState as DrogueRecord
+
+from refuel_core import frames
 from refuel_msgs_py import from_time_msg, to_time_msg
 from refuel_msgs_py.gen.geometry_msgs import (
     Point,
@@ -134,11 +134,21 @@ def drogue_state_to_msg(state: DrogueRecord, step: int, engaged: bool) -> Drogue
         tension_attach_n=state.tension_n,
         hose_points_map_m=[_point(p) for p in points],
         engaged=engaged,
+        valid=True,
     )
 
 
+def no_drogue_state_msg(t_s: float, step: int, engaged: bool) -> DrogueState:
+    """A DrogueState that says there is no drogue state this step (``valid`` false, every number
+    zero): what a node publishes instead of a non-finite one, to keep the lockstep going."""
+    return DrogueState(header=header(t_s), step=step, engaged=engaged, valid=False)
+
+
 def drogue_state_from_msg(msg: DrogueState) -> DrogueRecord | None:
-    """Inverse of :func:`drogue_state_to_msg`; None when position/velocity/tension are non-finite."""
+    """Inverse of :func:`drogue_state_to_msg`; None when the message says it holds no state
+    (``valid`` false) or position/velocity/tension are non-finite."""
+    if not msg.valid:
+        return None
     points = np.array([[p.x, p.y, p.z] for p in msg.hose_points_map_m], dtype=float).reshape(-1, 3)
     record = DrogueRecord(
         t_s=from_time_msg(msg.header.stamp),

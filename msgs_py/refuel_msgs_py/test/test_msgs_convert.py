@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
-
 import refuel_msgs_py as rm
-from refuel_core import frames
 from refuel_core.records import ActuatorCommand, AircraftState, ControllerStatus, DrogueState
 from refuel_msgs_py import convert
+
+from refuel_core import frames
 
 
 def aircraft(rng: np.random.Generator) -> AircraftState:

@@ -8,11 +8,13 @@ solve time, iterations, cost, d_hat, cycle time, planned closure speed, wave-off
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from refuel_core.params import load_params
 from refuel_core.records import ControlOutput
 from refuel_core.scenario import ScenarioParams
@@ -57,6 +59,12 @@ class AmpcNode:
         return [(self.pub_diag, diagnostics_msg(step, t_s, output, d))]
 
 
+def _finite_or_zero(value: float) -> float:
+    """``value``, or 0 when the cycle produced none (a failed solve's cost is NaN): messages
+    never carry a non-finite number; the status field says why."""
+    return float(value) if math.isfinite(value) else 0.0
+
+
 def diagnostics_msg(step: int, t_s: float, output: ControlOutput,
                     d: AmpcDiagnostics) -> SolverStatus:
     """The /ampc/diagnostics message of the last MPC cycle ``d`` at lockstep ``step`` and time
@@ -66,12 +74,12 @@ def diagnostics_msg(step: int, t_s: float, output: ControlOutput,
         step=step,
         status=convert.STATUS_CODES[output.status],
         solver=f"{d.solver}:{d.solve_status}",
-        solve_time_ms=d.solve_time_ms,
+        solve_time_ms=_finite_or_zero(d.solve_time_ms),
         iterations=d.iterations,
-        cost=d.cost,
-        d_hat=[float(v) for v in d.d_hat],
-        cycle_time_ms=d.cycle_time_ms,
-        closure_ref_mps=d.closure_ref_mps,
+        cost=_finite_or_zero(d.cost),
+        d_hat=[float(v) for v in d.d_hat] if bool(np.all(np.isfinite(d.d_hat))) else [],
+        cycle_time_ms=_finite_or_zero(d.cycle_time_ms),
+        closure_ref_mps=_finite_or_zero(d.closure_ref_mps),
         wave_offs=d.wave_offs,
     )
 

@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 from refuel_core.frames import ned_to_enu, quat_from_dcm, rotation_from_forward
 from refuel_core.params import param
 from refuel_core.records import AircraftState as AircraftRecord
@@ -143,11 +142,13 @@ class DrogueNode:
         ]
         if self.pub_measured is not None:
             measured = self.navigation.measure(state, step, receiver)
-            if measured is None:
-                # No measurement this step (its receiver state was rejected): a non-finite one
-                # keeps the lockstep going, and the controllers count it as a rejected input.
-                measured = replace(state, pos_ned_m=np.full(3, np.nan))
-            msg = convert.drogue_state_to_msg(measured, step, self.hose.engaged)
+            # No measurement this step (its receiver state was rejected): a state marked not
+            # valid keeps the lockstep going, and the controllers count it as a rejected input.
+            msg = (
+                convert.no_drogue_state_msg(state.t_s, step, self.hose.engaged)
+                if measured is None or not measured.is_finite()
+                else convert.drogue_state_to_msg(measured, step, self.hose.engaged)
+            )
             out.append((self.pub_measured, msg))
         return out
 

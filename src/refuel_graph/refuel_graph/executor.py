@@ -327,4 +327,4 @@ def run(node_factory: NodeFactory, argv: Sequence[str] | None = None) -> int:
     finally:
         for node in nodes:
             node.close()
-    return EXIT_OK
+    return max((node.exit_code for node in nodes), default=EXIT_OK)

@@ -71,6 +71,8 @@ class NodeHost(Protocol):
 USE_SIM_TIME = "use_sim_time"
 #: Node-level parameter: the identity of the launch a node belongs to (see :attr:`Node.run_id`).
 RUN_ID = "run_id"
+#: Exit status of a node process that stopped itself because it could not go on (Node.fail).
+NODE_FAILURE_EXIT_CODE = 1
 #: Largest run identity: refuel_msgs carry it as uint64; YAML and -p take it as a signed int.
 MAX_RUN_ID = 2**63 - 1
 CLOCK_TOPIC = "/clock"
@@ -459,6 +461,8 @@ class Node:
         #: run are rejected (refuel_graph.lockstep.InputGate), so two graphs on one domain never
         #: act on each other's messages.
         self.run_id: int = run_id
+        #: Exit status the node's process ends with (:meth:`fail` sets it).
+        self.exit_code = 0
         sim = file_sim_time if use_sim_time is None else bool(use_sim_time)
         self._clock = Clock(ClockType.SIM_TIME if sim else ClockType.SYSTEM_TIME)
         self.stats = NodeStats()
@@ -761,6 +765,13 @@ class Node:
     def _check_open(self) -> None:
         if self._closed:
             raise RuntimeError(f"node {self._fqn} is closed")
+
+    def fail(self, message: str) -> None:
+        """Stop the node because it cannot go on (its process then exits with
+        :data:`NODE_FAILURE_EXIT_CODE`); for a node that must not publish what it has."""
+        self._logger.error("%s; stopping", message)
+        self.exit_code = NODE_FAILURE_EXIT_CODE
+        self.close()
 
     def close(self) -> None:
         """Run shutdown callbacks, destroy timers and endpoints, leave the graph; idempotent."""

@@ -45,6 +45,9 @@ from refuel_graph import qos
 from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
 
 NODE_NAME = "mode_switch_node"
+#: ModeStatus.range_m when the range is unknown (no valid drogue or probe): messages never
+#: carry a non-finite number.
+UNKNOWN_RANGE_M = -1.0
 #: The lockstep inputs besides the controllers' commands (truth: the switch never sees the
 #: measured drogue).
 RECEIVER_TOPIC = "/receiver/state"
@@ -232,7 +235,9 @@ class ModeSwitchNode:
                     step=step,
                     mode=MODE_CODES[decision.mode],
                     active_controller=decision.active_controller,
-                    range_m=decision.range_m,
+                    range_m=(
+                        decision.range_m if math.isfinite(decision.range_m) else UNKNOWN_RANGE_M
+                    ),
                     reason=decision.reason,
                 ),
             )

@@ -166,6 +166,12 @@ class SimNode:
         self._publish(self.sim.step(command))
 
     def _publish(self, state: AircraftState) -> None:
+        if not state.is_finite():
+            # A plant that diverged has nothing true to say: no message carries NaN; the
+            # launcher sees the node die and ends the run.
+            self.stopped = True
+            self.node.fail(f"the plant state is not finite at t = {state.t_s:.2f} s")
+            return
         self._last_state = state
         step = self.sim.step_index
         t = state.t_s

@@ -144,6 +144,9 @@ MSG_DEFINITIONS: dict[str, str] = {
         'tions, attach point first, drogue last\n'
         'bool engaged                          # [-] true while the probe is latc'
         'hed in the drogue\n'
+        'bool valid                            # [-] false when there is no drogu'
+        'e state this step (a measurement that could not be formed): the numbers '
+        'above are zero and must not be used\n'
     ),
     "refuel_msgs/msg/GuidanceCommand": (
         '# Rendezvous guidance command [psi_dot, theta_dot, a] from the SAC polic'
@@ -186,7 +189,8 @@ MSG_DEFINITIONS: dict[str, str] = {
         'string active_controller              # [-] name of the controller whose'
         ' command is forwarded to the plant\n'
         'float64 range_m                       # [m, map ENU] distance from the p'
-        'robe tip to the drogue\n'
+        'robe tip to the drogue; -1 when unknown (no valid drogue or probe state)'
+        '\n'
         'string reason                         # [-] human-readable reason for th'
         'e last mode change\n'
     ),
@@ -220,9 +224,10 @@ MSG_DEFINITIONS: dict[str, str] = {
         'he QP solver\n'
         'int32 iterations                      # [-] solver iterations\n'
         'float64 cost                          # [-, QP objective units] optimal '
-        'QP objective value\n'
+        'QP objective value; 0 when the cycle solved no QP (status says why)\n'
         'float64[] d_hat                       # [state-derivative units of the p'
-        'rediction model] incremental-observer disturbance estimate\n'
+        'rediction model] incremental-observer disturbance estimate; empty when i'
+        't is not finite\n'
         'float64 cycle_time_ms                 # [ms, wall clock] whole MPC cycle'
         ': linearise, condense and solve\n'
         'float64 closure_ref_mps               # [m/s] planned closure speed alon'

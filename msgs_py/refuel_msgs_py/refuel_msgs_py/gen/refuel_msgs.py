@@ -113,6 +113,7 @@ class DrogueState(IdlStruct, typename="refuel_msgs::msg::dds_::DrogueState_"):
         default_factory=list
     )
     engaged: bool = False
+    valid: bool = False
 
 
 @dataclass
