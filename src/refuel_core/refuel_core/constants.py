@@ -76,6 +76,13 @@ RENDEZVOUS_START_RANGE_M = 50.0
 MPC_PREDICTION_HORIZON = 20
 MPC_CONTROL_HORIZON = 5
 
+#: Age after which a controller's command stream or the drogue stream is stale and the mode
+#: switch breaks away [s]: a dead stream must be broken away from within 100 ms of its last valid
+#: message (issue 17, as runtime-assurance monitors do): 60 ms of silence (three 20 ms control
+#: periods; a healthy stream answers every period) plus at most one period until the switch's
+#: next decision leaves 20 ms for the DDS hops. The same in sim time (lockstep, in process) and
+#: in wall time (real time).
+STREAM_STALE_AFTER_S = 0.06
 #: Range hysteresis that keeps a docking-phase run in DOCKING (no rendezvous controller runs)
 #: [m]: far beyond any range a docking approach reaches, so the switch never hands back.
 DOCKING_ONLY_HYSTERESIS_M = 1000.0

@@ -30,7 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from refuel_core.constants import HANDOVER_RANGE_M, MODE_SWITCH_HYSTERESIS_M
+from refuel_core.constants import (
+    HANDOVER_RANGE_M,
+    MODE_SWITCH_HYSTERESIS_M,
+    STREAM_STALE_AFTER_S,
+)
 from refuel_core.frames import ned_to_tanker
 from refuel_core.params import param
 from refuel_core.records import ActuatorCommand, ControllerStatus, DrogueState, Mode
@@ -77,7 +81,7 @@ class ModeSwitchParams:
         2.0, "lateral/vertical miss that triggers breakaway inside the guard range [m]", low=0.1
     )
     stale_after_s: float = param(
-        0.2, "age after which a command or drogue stream is stale [s]", low=0.0
+        STREAM_STALE_AFTER_S, "age after which a command or drogue stream is stale [s]", low=0.0
     )
     max_docking_range_m: float = param(
         30.0, "range from the drogue beyond which a docking approach is abandoned [m]", low=1.0

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from refuel_core.config_files import node_config_file
-from refuel_core.constants import DOCKING_ONLY_HYSTERESIS_M
+from refuel_core.constants import DOCKING_ONLY_HYSTERESIS_M, STREAM_STALE_AFTER_S
 from refuel_core.params import load_params
 from refuel_core.records import Mode
 from refuel_core.scenario import MissionPhase, ScenarioParams
@@ -34,11 +34,9 @@ from refuel_mission.mode_switch import ModeSwitchParams
 
 #: The rendezvous controller of FULL missions (the SAC policy, paper §3).
 RENDEZVOUS_CONTROLLER = "sac"
-#: Real time: wall-clock age after which a controller's command or the drogue is stale [s].
-#: A dead controller must be broken away from within 100 ms of its last valid command (issue
-#: 17): 60 ms of silence (three 20 ms periods: a healthy controller answers every period) plus at
-#: most one period until the switch's next decision leaves 20 ms for the DDS hops.
-REALTIME_STALE_AFTER_S = 0.06
+#: Real time: wall-clock age after which a controller's command or the drogue is stale [s]
+#: (the same bound as in sim time: refuel_core.constants.STREAM_STALE_AFTER_S).
+REALTIME_STALE_AFTER_S = STREAM_STALE_AFTER_S
 #: Placeholder scenario file for reading a node YAML whose scenario comes from the plan itself.
 _PLAN_SCENARIO_FILE = "<mission plan>"
 
