@@ -11,6 +11,12 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-tqdm-pip</exec_depend>
   <exec_depend>refuel_core</exec_depend>
+  <exec_depend>refuel_graph</exec_depend>
+  <exec_depend>refuel_sim_node</exec_depend>
+  <exec_depend>refuel_drogue_node</exec_depend>
+  <exec_depend>refuel_ampc_node</exec_depend>
+  <exec_depend>refuel_baseline_node</exec_depend>
+  <exec_depend>refuel_sac_node</exec_depend>
   <exec_depend>refuel_msgs</exec_depend>
   <exec_depend>refuel_msgs_py</exec_depend>
   <exec_depend>refuel_mission</exec_depend>

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -67,7 +68,7 @@ from refuel_ampc_node.reference import (
     IncrementArDroguePredictor,
     WaveOff,
 )
-from refuel_ampc_node.solvers import make_backend
+from refuel_ampc_node.solvers import QpBackend, make_backend
 from refuel_ampc_node.wind_predictor import DEFAULT_FILE as WIND_ARX_FILE
 from refuel_ampc_node.wind_predictor import WindArxDroguePredictor, WindArxModel
 
@@ -247,6 +248,13 @@ class AmpcController:
                                        p.closure_gate_radius_m, wave_off)
         self._drogue_filter = DrogueFilter(p.drogue_filter_gain)
         self._reset_done = False
+
+    def wrap_backend(self, wrap: Callable[[QpBackend], QpBackend]) -> None:
+        """Replace the QP backend by ``wrap(backend)`` (fault injection and diagnostics in code
+        only, never a parameter): the optimiser solves through the wrapper from the next cycle
+        on. Without a call the controller is unchanged."""
+        self.backend = wrap(self.backend)
+        self.optimiser.backend = self.backend
 
     def _output_column(self, state: int) -> int | None:
         """Output column of error state ``state`` among the regularised outputs, or None."""

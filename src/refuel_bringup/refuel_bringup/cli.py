@@ -74,6 +74,7 @@ COMMAND_MODULES: dict[str, tuple[str, str]] = {
     "node": ("refuel_bringup.commands.node", "list the nodes on the DDS graph"),
     "launch": ("refuel_bringup.commands.launch", "start a node graph from a launch YAML"),
     "bench": ("refuel_bringup.commands.bench", "run the benchmarks (--json for machines)"),
+    "faults": ("refuel_bringup.commands.faults", "run the fault-injection suites (issue 18)"),
     "mission": ("refuel_bringup.commands.mission", "fly, record and evaluate one docking run"),
     "evaluate": ("refuel_bringup.commands.evaluate", "docking metrics and plots from bags"),
     "montecarlo": ("refuel_bringup.commands.montecarlo", "seeded docking campaigns (pool or Ray)"),

@@ -1,0 +1,73 @@
+"""Runs the fault suites of a profile and builds ``refuel faults``' one JSON report."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from refuel_evaluation.faults import (
+    breakaway_criteria,
+    command_loss,
+    configuration,
+    fuzzing,
+    qp_failure,
+    solve_time,
+)
+from refuel_evaluation.faults.common import Profile, SuiteResult
+
+SuiteRun = Callable[[Profile, int], SuiteResult]
+
+#: Implemented suites, by name (issue 18's number in the comment).
+SUITES: dict[str, SuiteRun] = {
+    "command_stream_loss": command_loss.run_suite,  # 1
+    "fuzzing": fuzzing.run_suite,  # 4
+    "qp_failure_injection": qp_failure.run_suite,  # 5
+    "solve_time_monitor": solve_time.run_suite,  # 6
+    "breakaway_criteria": breakaway_criteria.run_suite,  # 7
+    "configuration": configuration.run_suite,  # 10
+}
+#: Suites of the issue not built yet, with why.
+NOT_IMPLEMENTED: dict[str, str] = {
+    "node_killed": "suite 2 needs the --realtime node graph; not built in process",
+    "message_loss_jitter_reorder": "suite 3 needs a DDS fault proxy between nodes; not built",
+    "recorder_killed": "suite 8 needs the launched graph and its recorder; not built",
+    "isolation": "suite 9 needs several graphs on DDS domains; not built",
+}
+#: Seed base when none is given.
+DEFAULT_SEED_BASE = 1000
+
+
+def suite_names() -> list[str]:
+    """Every suite name, implemented or not."""
+    return [*SUITES, *NOT_IMPLEMENTED]
+
+
+def run_faults(profile: Profile, only: Sequence[str] | None = None,
+               seed_base: int = DEFAULT_SEED_BASE,
+               progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run the suites (``only``: these names) and return the report: per suite its entry, plus
+    ``passed`` (every implemented suite that ran passed), the profile, the seed base and the
+    wall time [s]. Raises ValueError for an unknown suite name."""
+    names = list(only) if only else suite_names()
+    unknown = [n for n in names if n not in SUITES and n not in NOT_IMPLEMENTED]
+    if unknown:
+        raise ValueError(f"unknown fault suites {unknown}; known: {suite_names()}")
+    start = time.perf_counter()
+    suites: dict[str, Any] = {}
+    for name in names:
+        if name in NOT_IMPLEMENTED:
+            suites[name] = SuiteResult(name, implemented=False,
+                                       reason=NOT_IMPLEMENTED[name]).as_json()
+            continue
+        if progress is not None:
+            progress(name)
+        suites[name] = SUITES[name](profile, seed_base).as_json()
+    ran = [s for s in suites.values() if s["implemented"]]
+    return {
+        "profile": profile.value,
+        "seed_base": seed_base,
+        "suites": suites,
+        "passed": all(s["passed"] for s in ran),
+        "wall_time_s": round(time.perf_counter() - start, 3),
+    }

@@ -1,0 +1,110 @@
+"""``refuel faults``: the in-process fault suites (issue 18) on a tiny profile, the command-loss
+loop against ``run_docking``, and the AMPC's QP injection seam."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+from refuel_ampc_node.controller import AmpcController
+from refuel_core.scenarios import load_scenario
+from refuel_evaluation.faults import (
+    breakaway_criteria,
+    command_loss,
+    configuration,
+    fuzzing,
+    qp_failure,
+    solve_time,
+)
+from refuel_evaluation.faults.common import Profile
+from refuel_evaluation.faults.runner import NOT_IMPLEMENTED, run_faults
+from refuel_mission.inprocess import run_docking
+from refuel_mission.registry import make_controller
+
+SEED = 3
+
+
+def test_loss_loop_without_loss_is_run_docking() -> None:
+    scenario = load_scenario("default", (f"seed:={SEED}", "time_limit_s:=3"))
+    reference = run_docking(scenario, make_controller("pid", scenario)).trace
+    mine = command_loss.fly_with_command_loss(scenario, make_controller("pid", scenario)).trace
+    for name in ("t_s", "rel_tanker_m", "pitch_rad", "command_t_s", "surfaces_cmd_rad"):
+        assert np.array_equal(getattr(reference, name), getattr(mine, name)), name
+    assert mine.breakaway_reason == reference.breakaway_reason
+
+
+def test_command_loss_breaks_away_within_100_ms() -> None:
+    result = command_loss.run_suite(Profile.QUICK, 1000, trials=2)
+    assert result.passed, result.failures
+    assert result.figures["delay_last_valid_to_breakaway_ms"]["max"] <= 100.0
+
+
+def _ampc_run(wrap: bool) -> np.ndarray:
+    scenario = load_scenario("default", (f"seed:={SEED}", "time_limit_s:=2"))
+    ctl = make_controller("ampc", scenario)
+    assert isinstance(ctl, AmpcController)
+    if wrap:
+        timed = solve_time.TimedBackend(ctl.backend)
+        ctl.wrap_backend(lambda _: timed)
+    return np.asarray(run_docking(scenario, ctl).trace.surfaces_cmd_rad)
+
+
+def test_backend_seam_is_bit_identical_without_injection() -> None:
+    plain = _ampc_run(wrap=False)
+    wrapped = _ampc_run(wrap=True)
+    assert np.array_equal(plain, wrapped)
+
+
+def test_injected_failures_take_the_fallback() -> None:
+    scenario = load_scenario("default", (f"seed:={SEED}", "time_limit_s:=3"))
+    inner = make_controller("ampc", scenario)
+    assert isinstance(inner, AmpcController)
+    ctl = qp_failure.ObservedAmpc(inner, 0.3, SEED)
+    run_docking(scenario, ctl)
+    injected = [c for c in ctl.cycles if c.injected]
+    assert injected and ctl.backend.injected == len(injected)
+    assert all(c.source in qp_failure.FALLBACK_SOURCES for c in injected)
+    assert ctl.non_finite == 0 and ctl.limit_violations == 0
+
+
+def test_breakaway_criteria_and_the_missing_one() -> None:
+    result = breakaway_criteria.run_suite(Profile.QUICK, 0)
+    assert result.figures["missing_criteria"] == ["probe_past_drogue_plane"]
+    assert result.failures == [
+        "probe_past_drogue_plane: the mode switch has no such criterion (no breakaway)"]
+
+
+def test_configuration_mutations_are_refused_by_name() -> None:
+    result = configuration.run_suite(Profile.QUICK, 0, cli=False)
+    assert result.passed, result.failures
+
+
+def test_fuzzing_small() -> None:
+    result = fuzzing.run_suite(Profile.QUICK, 7, messages=50)
+    assert result.passed, result.failures
+
+
+def test_cli_json_report() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "refuel_bringup", "faults", "--json", "--only",
+         "breakaway_criteria", "fuzzing", *NOT_IMPLEMENTED],
+        capture_output=True, text=True, timeout=120, check=False)
+    report = json.loads(proc.stdout)
+    assert report["profile"] == "quick"
+    assert report["suites"]["fuzzing"]["passed"] is True
+    for name in NOT_IMPLEMENTED:
+        assert report["suites"][name] == {"implemented": False, "passed": None,
+                                          "reason": NOT_IMPLEMENTED[name]}
+    # The missing breakaway criterion fails its suite, so the command fails.
+    assert report["passed"] is False and proc.returncode == 1
+
+
+def test_unknown_suite_is_refused() -> None:
+    try:
+        run_faults(Profile.QUICK, ["no_such_suite"])
+    except ValueError as exc:
+        assert "no_such_suite" in str(exc)
+    else:
+        raise AssertionError("unknown suite accepted")
