@@ -96,7 +96,7 @@ def test_evaluate_command_replays_the_bag(mission_bag: Path, tmp_path: Path) -> 
     assert proc.returncode == 0, proc.stderr
     row = json.loads(proc.stdout.splitlines()[0])
     summary = json.loads((mission_bag / "summary.json").read_text())
-    assert row["rmse_y_m"] == pytest.approx(summary["rmse_y_m"])
+    assert row["rmse_m"]["y"] == pytest.approx(summary["rmse_m"]["y"])
     assert (mission_bag / "run.png").stat().st_size > 10_000
     # A truncated copy of the bag is refused as partial (exit 3), not scored, not a traceback.
     damaged = tmp_path / "damaged"

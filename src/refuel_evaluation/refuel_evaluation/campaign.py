@@ -4,6 +4,12 @@ Each run is :func:`refuel_mission.inprocess.run_docking` (the graph's cores and 
 conversion in one process) for ``scenario.with_seed(seed)``. On one machine the runs go to a
 process pool with a progress bar; with ``ray_address`` they go to a Ray cluster
 (``ray.init(address=...)``, DESIGN §6) — never a home-made scheduler.
+
+The paper compares its docking controllers over the docking phase (Tables 2 and 3), and its own
+system as the whole chain. :func:`paper_comparison` gives each controller its run that way:
+:data:`FULL_CHAIN_NAME` (``sac-ampc``) flies the whole mission (SAC rendezvous from the
+observation area, then the AMPC), every other controller the docking phase from the 10 m
+handover point, both in the same world (wind, tanker, drogue, sensing).
 """
 
 from __future__ import annotations
@@ -12,9 +18,9 @@ import csv
 import math
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSURE_SPEED_MIN_MPS
@@ -22,12 +28,69 @@ from refuel_core.scenario import MissionPhase, ScenarioParams
 from refuel_core.statistics import wilson_interval
 from refuel_core.threads import limit_math_threads
 from refuel_mission.inprocess import run_mission
-from refuel_mission.registry import RENDEZVOUS_NAME, make_controller
+from refuel_mission.registry import AMPC_NAME, RENDEZVOUS_NAME, make_controller
 
-from refuel_evaluation.metrics import DockingMetrics, compute_metrics
+from refuel_evaluation.metrics import DockingMetrics, compute_metrics, json_safe
 
 J = TypeVar("J")
 R = TypeVar("R")
+
+#: Campaign name of the paper's whole chain: the SAC rendezvous, then the AMPC docking.
+FULL_CHAIN_NAME = "sac-ampc"
+#: Docking controller of :data:`FULL_CHAIN_NAME`.
+FULL_CHAIN_DOCKING = AMPC_NAME
+#: Embedded scenarios whose approach (phase, start, spread, time limit) a controller flies when
+#: the campaign's scenario is of the other phase: the whole mission and the docking phase.
+APPROACH_SCENARIO = {MissionPhase.FULL: "full", MissionPhase.DOCKING: "default"}
+#: The fields of a scenario that make its approach; the others make its world.
+APPROACH_FIELDS = (
+    "name",
+    "phase",
+    "time_limit_s",
+    "rendezvous_start_tanker_m",
+    "docking_start_tanker_m",
+    "start_spread_tanker_m",
+    "docking_controller",
+    "seed",
+)
+
+
+def phase_of(controller_name: str) -> MissionPhase:
+    """The phase a controller is compared over: the whole mission for :data:`FULL_CHAIN_NAME`,
+    the docking phase for every other (the paper's docking controllers)."""
+    return MissionPhase.FULL if controller_name == FULL_CHAIN_NAME else MissionPhase.DOCKING
+
+
+def same_world(a: ScenarioParams, b: ScenarioParams) -> bool:
+    """Whether ``a`` and ``b`` differ in their approach only (:data:`APPROACH_FIELDS`)."""
+    return all(
+        getattr(a, f.name) == getattr(b, f.name)
+        for f in fields(ScenarioParams)
+        if f.name not in APPROACH_FIELDS
+    )
+
+
+def paper_comparison(
+    scenario: ScenarioParams, controller_name: str, overrides: tuple[str, ...] = ()
+) -> ScenarioParams:
+    """The scenario ``controller_name`` flies in a campaign on ``scenario``: ``scenario`` itself
+    when its phase is the controller's (:func:`phase_of`), otherwise its world with the approach
+    of the embedded scenario of that phase (:data:`APPROACH_SCENARIO`, loaded with the same
+    ``overrides``); named after that scenario when the worlds are the same, else
+    ``<scenario>_<phase>``."""
+    from refuel_core.scenarios import load_scenario
+
+    phase = phase_of(controller_name)
+    if scenario.phase is phase:
+        return scenario
+    reference = load_scenario(APPROACH_SCENARIO[phase], overrides)
+    approach: dict[str, Any] = {
+        name: getattr(reference, name) for name in APPROACH_FIELDS if name not in ("seed",)
+    }
+    if not same_world(scenario, reference):
+        approach["name"] = f"{scenario.name}_{phase.value}"
+    approach["docking_controller"] = scenario.docking_controller
+    return replace(scenario, **approach)
 
 
 @dataclass(frozen=True)
@@ -37,6 +100,9 @@ class RunResult:
     seed: int
     controller: str
     metrics: DockingMetrics
+    #: Closure speed of the first crossing along the capture plane's normal, what success is
+    #: judged on [m/s] (NaN: no crossing, or not recorded).
+    closure_normal_mps: float = math.nan
 
 
 def run_one(scenario: ScenarioParams, controller_name: str, seed: int) -> RunResult:
@@ -44,14 +110,23 @@ def run_one(scenario: ScenarioParams, controller_name: str, seed: int) -> RunRes
 
     ``controller_name`` is anything :func:`refuel_mission.registry.make_controller` takes (a
     built-in, an entry-point name, ``package.module:callable``): the worker builds the controller
-    itself from that string, so a plug-in never has to be pickled.
+    itself from that string, so a plug-in never has to be pickled. :data:`FULL_CHAIN_NAME` docks
+    with :data:`FULL_CHAIN_DOCKING` (and needs a FULL scenario). A FULL scenario is flown with
+    the SAC rendezvous first.
     """
     seeded = scenario.with_seed(seed)
+    docking_name = controller_name
+    if controller_name == FULL_CHAIN_NAME:
+        if seeded.phase is not MissionPhase.FULL:
+            raise ValueError(f"{FULL_CHAIN_NAME} flies the whole mission: a FULL scenario")
+        docking_name = FULL_CHAIN_DOCKING
     rendezvous = (
         make_controller(RENDEZVOUS_NAME, seeded) if seeded.phase is MissionPhase.FULL else None
     )
-    result = run_mission(seeded, make_controller(controller_name, seeded), rendezvous)
-    return RunResult(seed, controller_name, compute_metrics(result.trace))
+    result = run_mission(seeded, make_controller(docking_name, seeded), rendezvous)
+    crossing = result.first_crossing
+    closure_normal = crossing.closure_speed_mps if crossing is not None else math.nan
+    return RunResult(seed, controller_name, compute_metrics(result.trace), closure_normal)
 
 
 def _run_star(args: tuple[ScenarioParams, str, int]) -> RunResult:
@@ -127,6 +202,49 @@ class CampaignSummary:
     energy_rad2s: float
     saturation_rate: float
     time_to_dock_s: float
+    successes_paper_rule: int = 0
+    success_rate_paper_rule: float = math.nan
+    success_ci95_paper_rule: tuple[float, float] = (0.0, 1.0)
+    closure_normal_mean_mps: float = math.nan
+    rmse_full_x_m: float = math.nan
+    rmse_full_y_m: float = math.nan
+    rmse_full_z_m: float = math.nan
+    scenario: str = ""
+    phase: str = ""
+    seeds: tuple[int, ...] = ()
+
+    def as_json(self) -> dict[str, Any]:
+        """The summary under the names of a run's summary object
+        (:func:`refuel_evaluation.metrics.run_summary`), each a mean over the runs (miss and
+        closures over the runs that crossed, time to dock over the docked ones; null where no
+        run counts), with the success rates and their Wilson 95 % intervals by both rules."""
+        return json_safe(
+            {
+                "scenario": self.scenario,
+                "phase": self.phase,
+                "runs": self.runs,
+                "seeds": [self.seeds[0], self.seeds[-1]] if self.seeds else [],
+                "successes": self.successes,
+                "success_rate": self.success_rate,
+                "success_ci95": list(self.success_ci95),
+                "successes_paper_rule": self.successes_paper_rule,
+                "success_rate_paper_rule": self.success_rate_paper_rule,
+                "success_ci95_paper_rule": list(self.success_ci95_paper_rule),
+                "breakaways": self.breakaways,
+                "miss_distance_m": self.miss_mean_m,
+                "closure_normal_mps": self.closure_normal_mean_mps,
+                "closure_tanker_x_mps": self.closure_mean_mps,
+                "rmse_m": {"x": self.rmse_x_m, "y": self.rmse_y_m, "z": self.rmse_z_m},
+                "rmse_full_phase_m": {
+                    "x": self.rmse_full_x_m, "y": self.rmse_full_y_m, "z": self.rmse_full_z_m,
+                },
+                "max_overshoot_m": {"y": self.overshoot_y_m, "z": self.overshoot_z_m},
+                "pitch_std_deg": self.pitch_std_deg,
+                "energy_rad2_s": self.energy_rad2s,
+                "saturation_rate": self.saturation_rate,
+                "time_to_dock_s": self.time_to_dock_s,
+            }
+        )
 
 
 def _nanmean(values: list[float]) -> float:
@@ -134,12 +252,16 @@ def _nanmean(values: list[float]) -> float:
     return float(arr.mean()) if len(arr) else math.nan
 
 
-def summarise(results: Sequence[RunResult]) -> CampaignSummary:
-    """Success rate with its Wilson 95 % interval, and mean metrics."""
+def summarise(
+    results: Sequence[RunResult], scenario: ScenarioParams | None = None
+) -> CampaignSummary:
+    """Success rates (ours and the paper's rule) with their Wilson 95 % intervals, and mean
+    metrics; ``scenario`` (the one the runs flew) names it."""
     if not results:
         raise ValueError("no runs to summarise")
     ms = [r.metrics for r in results]
     n, k = len(ms), sum(m.success for m in ms)
+    k_paper = sum(m.success_paper_rule for m in ms)
     return CampaignSummary(
         controller=results[0].controller,
         runs=n,
@@ -158,6 +280,18 @@ def summarise(results: Sequence[RunResult]) -> CampaignSummary:
         energy_rad2s=_nanmean([m.energy_rad2s for m in ms]),
         saturation_rate=_nanmean([m.saturation_rate for m in ms]),
         time_to_dock_s=_nanmean([m.time_to_dock_s for m in ms]),
+        successes_paper_rule=k_paper,
+        success_rate_paper_rule=k_paper / n,
+        success_ci95_paper_rule=wilson_interval(k_paper, n),
+        closure_normal_mean_mps=_nanmean(
+            [r.closure_normal_mps for r in results if r.metrics.crossed]
+        ),
+        rmse_full_x_m=_nanmean([m.rmse_full_x_m for m in ms]),
+        rmse_full_y_m=_nanmean([m.rmse_full_y_m for m in ms]),
+        rmse_full_z_m=_nanmean([m.rmse_full_z_m for m in ms]),
+        scenario=scenario.name if scenario is not None else "",
+        phase=scenario.phase.value if scenario is not None else "",
+        seeds=tuple(r.seed for r in results),
     )
 
 
@@ -165,6 +299,7 @@ TABLE_COLUMNS = (
     ("controller", "controller", "{}"),
     ("success", "success_rate", "{:.1%}"),
     ("95% CI", "success_ci95", "{0[0]:.0%}-{0[1]:.0%}"),
+    ("paper rule", "success_rate_paper_rule", "{:.1%}"),
     ("miss [m]", "miss_mean_m", "{:.3f}"),
     ("closure [m/s]", "closure_mean_mps", "{:.2f}"),
     ("RMSE X/Y/Z [m]", None, ""),
@@ -198,11 +333,18 @@ def write_runs_csv(results: Sequence[RunResult], path: Path) -> Path:
     """Every run's metrics as CSV."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as fh:
-        fields = ["controller", "seed", *results[0].metrics.as_dict().keys()]
-        writer = csv.DictWriter(fh, fieldnames=fields)
+        columns = [
+            "controller", "seed", *results[0].metrics.as_dict().keys(),
+            "success_paper_rule", "closure_normal_mps",
+        ]
+        writer = csv.DictWriter(fh, fieldnames=columns)
         writer.writeheader()
         for r in results:
-            writer.writerow({"controller": r.controller, "seed": r.seed, **r.metrics.as_dict()})
+            writer.writerow({
+                "controller": r.controller, "seed": r.seed, **r.metrics.as_dict(),
+                "success_paper_rule": r.metrics.success_paper_rule,
+                "closure_normal_mps": r.closure_normal_mps,
+            })
     return path
 
 

@@ -9,6 +9,10 @@ Definitions (all in the tanker frame X fwd, Y left, Z up, probe tip minus drogue
 * **docking phase**: the whole run for a docking-only run; for a FULL mission, from the first
   sample within the handover range (10 m) until the range exceeds it plus the mode switch's
   hysteresis again (:func:`docking_phase`). Every figure below is taken over it;
+* **success under the paper's rule** (:attr:`DockingMetrics.success_paper_rule`): the first
+  crossing of the capture plane is within the lock-on tolerance (0.3 m), whatever the closure
+  speed and whatever happens after it (the paper's criterion, reported beside ours); it holds
+  whenever ``success`` does;
 * **tracking RMSE** over the window ``[t0 + window_start_s, t_end]`` of the docking phase (t0 =
   its first step, t_end = first crossing or end of run): Y and Z against the drogue (zero error), X
   against the planned closure profile (:class:`refuel_core.closure.ClosureProfile`, the profile
@@ -17,7 +21,8 @@ Definitions (all in the tanker frame X fwd, Y left, Z up, probe tip minus drogue
   clipped to 0..V_c) and ramping at
   ``accel_mps2`` to V_c = ``closure_mps`` (defaults: the planned 0.8 m/s and 0.5 m/s^2); an
   un-ramped profile X(t0) + V_c (t - t0) would charge every controller the ramp's lag
-  (V_c^2 / (2 a), 2.5 m for 1 m/s at 0.2 m/s^2) as tracking error;
+  (V_c^2 / (2 a), 2.5 m for 1 m/s at 0.2 m/s^2) as tracking error; the same errors over the
+  whole docking phase ``[t0, t_end]`` (handover transient included) are the **full-phase RMSE**;
 * **max transient overshoot Y/Z** (our definition of DESIGN §5's figure): the reference of Y
   and Z is 0 (the drogue); with s0 the sign of the initial error (at t0), the overshoot is the
   largest excursion beyond the reference on the far side, max(-s0 e(t), 0), over the docking
@@ -38,6 +43,7 @@ from collections import Counter
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -47,6 +53,7 @@ from refuel_core.closure import (
     ClosureProfile,
 )
 from refuel_core.constants import (
+    CAPTURE_RADIUS_M,
     HANDOVER_RANGE_M,
     MODE_SWITCH_HYSTERESIS_M,
     SURFACE_LIMIT_RAD,
@@ -99,6 +106,15 @@ class DockingMetrics:
     energy_rad2s: float
     saturation_rate: float
     duration_s: float
+    rmse_full_x_m: float = math.nan
+    rmse_full_y_m: float = math.nan
+    rmse_full_z_m: float = math.nan
+
+    @property
+    def success_paper_rule(self) -> bool:
+        """The paper's success: lock-on within the capture radius at the first crossing, the
+        closure speed and a later breakaway notwithstanding (module docstring)."""
+        return self.crossed and self.miss_distance_m <= CAPTURE_RADIUS_M
 
     def as_dict(self) -> dict[str, float | bool | str]:
         """Plain dict (for CSV/JSON)."""
@@ -211,6 +227,8 @@ def compute_metrics(
     x_ref = closure_reference(trace, closure_mps, accel_mps2).position_m(t)
     err = rel[window] - np.column_stack([x_ref, np.zeros_like(t), np.zeros_like(t)])[window]
     rmse = np.sqrt(np.mean(err**2, axis=0))
+    err_full = rel[phase] - np.column_stack([x_ref, np.zeros_like(t), np.zeros_like(t)])[phase]
+    rmse_full = np.sqrt(np.mean(err_full**2, axis=0))
     pitch = np.degrees(trace.pitch_rad[window])
     dt_cmd = np.diff(trace.command_t_s) if len(trace.command_t_s) > 1 else np.zeros(0)
     energy = (
@@ -239,6 +257,9 @@ def compute_metrics(
             dt_cmd[: max(trace.n_controller_commands() - 1, 0)],
         ),
         duration_s=float(t[-1] - t0),
+        rmse_full_x_m=float(rmse_full[0]),
+        rmse_full_y_m=float(rmse_full[1]),
+        rmse_full_z_m=float(rmse_full[2]),
     )
 
 
@@ -351,12 +372,142 @@ def format_metrics(metrics: DockingMetrics) -> str:
     return "\n".join(lines)
 
 
+#: The keys of a run's summary object (:func:`run_summary`; ``refuel mission --json``,
+#: ``summary.json``, ``refuel evaluate --json``), each described there.
+RUN_SUMMARY_KEYS = (
+    "success",
+    "success_paper_rule",
+    "crossed",
+    "miss_distance_m",
+    "closure_normal_mps",
+    "closure_tanker_x_mps",
+    "rmse_m",
+    "rmse_full_phase_m",
+    "rmse_window_start_s",
+    "max_overshoot_m",
+    "pitch_std_deg",
+    "energy_rad2_s",
+    "saturation_rate",
+    "time_to_dock_s",
+    "breakaway",
+    "breakaway_cause",
+    "duration_s",
+    "interrupted",
+    "bag",
+)
+
+
+def run_summary(
+    metrics: DockingMetrics,
+    closure_normal_mps: float,
+    bag: str | None,
+    interrupted: bool | None = False,
+    window_start_s: float = DEFAULT_WINDOW_START_S,
+) -> dict[str, Any]:
+    """A run's summary as plain JSON values (:data:`RUN_SUMMARY_KEYS`, non-finite numbers as
+    None): ``success`` (ours: capture radius and closure window, no breakaway) and
+    ``success_paper_rule`` (lock-on within the radius at the crossing, any closure); the first
+    crossing's radial ``miss_distance_m`` [m] and closure speeds [m/s] along the capture plane's
+    normal (``closure_normal_mps``, what success is judged on) and along the tanker's X
+    (``closure_tanker_x_mps``), None without a crossing; ``rmse_m`` {x, y, z} [m] over the window
+    from ``rmse_window_start_s`` [s] after the handover to the crossing and ``rmse_full_phase_m``
+    over the whole docking phase; ``max_overshoot_m`` {y, z} [m]; ``pitch_std_deg`` [deg];
+    ``energy_rad2_s`` [rad^2 s]; ``saturation_rate`` [share of cycles]; ``time_to_dock_s`` [s]
+    from the handover, None unless docked; ``breakaway`` and its ``breakaway_cause`` (None
+    without one); ``duration_s`` [s] of the docking phase; ``interrupted`` (None: not known) and
+    ``bag`` (the bag folder, None: none)."""
+    m = metrics
+    summary: dict[str, Any] = {
+        "success": m.success,
+        "success_paper_rule": m.success_paper_rule,
+        "crossed": m.crossed,
+        "miss_distance_m": m.miss_distance_m,
+        "closure_normal_mps": closure_normal_mps if m.crossed else math.nan,
+        "closure_tanker_x_mps": m.closure_speed_mps,
+        "rmse_m": {"x": m.rmse_x_m, "y": m.rmse_y_m, "z": m.rmse_z_m},
+        "rmse_full_phase_m": {"x": m.rmse_full_x_m, "y": m.rmse_full_y_m, "z": m.rmse_full_z_m},
+        "rmse_window_start_s": window_start_s,
+        "max_overshoot_m": {"y": m.overshoot_y_m, "z": m.overshoot_z_m},
+        "pitch_std_deg": m.pitch_std_deg,
+        "energy_rad2_s": m.energy_rad2s,
+        "saturation_rate": m.saturation_rate,
+        "time_to_dock_s": m.time_to_dock_s,
+        "breakaway": m.breakaway,
+        "breakaway_cause": m.breakaway_reason if m.breakaway else None,
+        "duration_s": m.duration_s,
+        "interrupted": interrupted,
+        "bag": bag,
+    }
+    return json_safe(summary)
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` (dicts, lists, tuples, scalars) with every non-finite float as None and tuples
+    as lists, for strict JSON."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def closure_normal_from_bag(bag: str | Path) -> float:
+    """Closure speed [m/s] of the first crossing recorded in ``bag`` along the capture plane's
+    normal (what success is judged on; refuel_drogue_node.capture): with s_k the probe tip's
+    distance ahead of the plane at step k, along the drogue axis of step k (the x axis of
+    ``/drogue_pose`` points forward, against the axis), closure = (s_{k-1} - s_k) / dt for the
+    step k of the first contact/miss ``/refuel/event``. NaN when the bag lacks what it needs."""
+    from refuel_core.frames import dcm_from_quat
+
+    crossing_kinds = (DockingEvent.KIND_CONTACT, DockingEvent.KIND_MISS)
+    probe: dict[int, tuple[float, FloatArray]] = {}
+    drogue: dict[int, tuple[tuple[int, int], FloatArray]] = {}
+    axis_at: dict[tuple[int, int], FloatArray] = {}
+    event_step: int | None = None
+    topics = ["/receiver/state", "/drogue/state", "/drogue_pose", "/refuel/event"]
+    with open_bag(bag) as reader:
+        for m in reader.messages(topics=[t for t in topics if t in reader.topics]):
+            msg = m.message
+            if m.topic == "/refuel/event":
+                if event_step is None and msg.kind in crossing_kinds:
+                    event_step = int(msg.step)
+                continue
+            stamp = (int(msg.header.stamp.sec), int(msg.header.stamp.nanosec))
+            if m.topic == "/receiver/state":
+                p = msg.probe_tip_map_m
+                probe[int(msg.step)] = (stamp[0] + stamp[1] * 1e-9, enu_to_ned([p.x, p.y, p.z]))
+            elif m.topic == "/drogue/state":
+                p = msg.position_map_m
+                drogue[int(msg.step)] = (stamp, enu_to_ned([p.x, p.y, p.z]))
+            else:
+                q = msg.pose.orientation
+                forward_enu = dcm_from_quat([q.x, q.y, q.z, q.w])[:, 0]
+                axis_at[stamp] = -enu_to_ned(forward_enu)
+    if event_step is None:
+        return math.nan
+    ahead: list[tuple[float, float]] = []
+    for k in (event_step - 1, event_step):
+        if k not in probe or k not in drogue or drogue[k][0] not in axis_at:
+            return math.nan
+        t_k, tip = probe[k]
+        stamp, centre = drogue[k]
+        ahead.append((t_k, float(np.dot(tip - centre, axis_at[stamp]))))
+    (t_prev, s_prev), (t_now, s_now) = ahead
+    return (s_prev - s_now) / (t_now - t_prev) if t_now > t_prev else math.nan
+
+
 __all__: Sequence[str] = (
+    "RUN_SUMMARY_KEYS",
     "DockingMetrics",
     "RunTrace",
+    "closure_normal_from_bag",
     "closure_reference",
     "compute_metrics",
     "format_metrics",
+    "json_safe",
+    "run_summary",
     "saturation_rate",
     "trace_from_bag",
     "transient_overshoot",

@@ -1,7 +1,14 @@
 """``refuel evaluate BAG [BAG ...] [--partial] [--plot] [--json]``: docking metrics from bags.
 
 Reads each bag (as `refuel mission` or `refuel launch` recorded it), computes the DESIGN §5
-metrics and prints them; ``--plot`` writes ``run.png`` into each bag folder.
+metrics over the docking phase and prints them; ``--plot`` writes ``run.png`` into each bag
+folder. ``--json`` prints one line per bag: the object ``refuel mission --json`` prints and
+writes as ``summary.json`` (:func:`refuel_evaluation.metrics.run_summary`: ``success``,
+``success_paper_rule``, ``miss_distance_m``, both closure speeds, ``rmse_m`` and
+``rmse_full_phase_m``, ...), computed from the bag's messages alone, with its refused inputs
+(``rejected_inputs``) and the bag's integrity (``partial``, ``integrity``,
+``integrity_reason``, ``repair``). How the run ended is not in its messages: ``interrupted`` is
+what the folder's ``summary.json`` says when `refuel mission` wrote one, null otherwise.
 
 Only a *complete* bag holds a whole run. A partial one (``incomplete``: its recorder never
 closed it; ``repaired``: ``refuel bag repair`` rebuilt it from what was left) would be scored as
@@ -37,8 +44,16 @@ EXIT_PARTIAL_REFUSED = 3
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bags", nargs="+", help="bag folders")
-    parser.add_argument("--plot", action="store_true", help="write run.png into each bag folder")
-    parser.add_argument("--json", action="store_true", help="one JSON object per bag on stdout")
+    parser.add_argument(
+        "--plot",
+        action="store_true",
+        help="write run.png into each bag folder (its line goes to stderr with --json)",
+    )
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="one JSON object per bag on stdout: the object refuel mission --json prints",
+    )
     parser.add_argument(
         "--partial",
         action="store_true",
@@ -75,8 +90,26 @@ def _integrity_line(integrity: BagIntegrity) -> str:
     return f"partial: true (integrity: {integrity.state.value}: {integrity.reason}{extra})"
 
 
+def _interrupted_of(bag: Path) -> bool | None:
+    """Whether the run of ``bag`` was interrupted, as its folder's summary.json says (None:
+    no readable summary.json)."""
+    try:
+        value = json.loads((bag / "summary.json").read_text()).get("interrupted")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return value if isinstance(value, bool) else None
+
+
 def _evaluate_one(bag: Path, args: argparse.Namespace) -> None:
-    from refuel_evaluation.metrics import compute_metrics, format_metrics, trace_from_bag
+    from refuel_evaluation.metrics import (
+        closure_normal_from_bag,
+        compute_metrics,
+        format_metrics,
+        json_safe,
+        rejections_from_bag,
+        run_summary,
+        trace_from_bag,
+    )
     from refuel_evaluation.plots import plot_run
     from refuel_recording.bag_reader import bag_integrity
 
@@ -86,28 +119,31 @@ def _evaluate_one(bag: Path, args: argparse.Namespace) -> None:
             f"bag {bag} is partial ({integrity.state.value}: {integrity.reason}); its metrics "
             "would describe only part of the run; pass --partial to score it anyway"
         )
+    closure_normal = math.nan
+    rejections: dict[str, dict[str, int]] = {}
     with _readable(bag, integrity) as source:
         trace = trace_from_bag(source, args.track_rad)
-    metrics = compute_metrics(trace)
+        metrics = compute_metrics(trace)
+        if args.json:
+            closure_normal = closure_normal_from_bag(source) if metrics.crossed else math.nan
+            rejections = rejections_from_bag(source)
     if args.json:
-        clean: dict[str, Any] = {
-            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-            for k, v in metrics.as_dict().items()
-        }
-        mark = {
+        summary = run_summary(metrics, closure_normal, str(bag), _interrupted_of(bag))
+        mark: dict[str, Any] = {
             "partial": integrity.partial,
             "integrity": integrity.state.value,
             "integrity_reason": integrity.reason,
             "repair": integrity.repair_report,
         }
-        print(json.dumps({"bag": str(bag), **mark, **clean}))
+        print(json.dumps(json_safe({**summary, "rejected_inputs": rejections, **mark})))
     else:
         print(f"== {bag}")
         if integrity.partial:
             print(_integrity_line(integrity))
         print(format_metrics(metrics))
     if args.plot:
-        print(f"plot: {plot_run(trace, metrics, bag / 'run.png', bag.name)}")
+        plot = plot_run(trace, metrics, bag / "run.png", bag.name)
+        print(f"plot: {plot}", file=sys.stderr if args.json else sys.stdout)
 
 
 def run(args: argparse.Namespace) -> int:

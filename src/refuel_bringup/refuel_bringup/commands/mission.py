@@ -1,22 +1,35 @@
-"""``refuel mission [SCENARIO] [--seed N] [--controller NAME] [-p name:=value ...]``.
+"""``refuel mission [SCENARIO] [--seed N] [--controller NAME] [-p name:=value ...] [--json]``.
+
+The main job: with no arguments it flies the embedded ``full`` scenario, the whole mission of
+the paper (§5): the SAC rendezvous from the observation area (50 m behind and 10 m below the
+drogue), the mode switch's handover at 10 m, the AMPC docking and the contact, in the paper's
+world (tanker wake, Dryden turbulence sigma_w = 3.0 m/s, bow wave off). ``refuel mission
+default`` flies the docking phase alone from the 10 m handover point in the same world.
 
 ``--controller`` takes any name of :func:`refuel_mission.registry.available_controllers` (the
 built-ins and the installed ``refuel.controllers`` entry points) or ``package.module:callable``;
 a plug-in flies in the generic ``controller_node`` and publishes ``/<its name>/actuator_cmd``.
 A controller that cannot be built is a usage error (exit status 2) naming it.
 
-Flies one docking run through the node graph (separate processes over DDS, lockstep), records
-it into ``--out`` (default ``bags/<scenario>_seed<seed>_<UTC>``; an existing non-empty folder is
-a usage error), then evaluates the bag and prints the docking metrics (DESIGN §5); the summary
-is also written as ``summary.json`` inside the bag folder. The summary shows the closure speed
-success is judged on (``closure_normal_mps``, along the capture plane's normal: the drogue's
-axis, computed from the bag) beside the closure along the tanker's X axis
-(``closure_tanker_x_mps``, the DockingEvent message's).
+Flies one run through the node graph (separate processes over DDS, lockstep), records it into
+``--out`` (default ``bags/<scenario>_seed<seed>_<UTC>``; an existing non-empty folder is a usage
+error), then evaluates the bag and prints the docking metrics (DESIGN §5), taken over the
+docking phase; the summary is also written as ``summary.json`` inside the bag folder: the object
+of :func:`refuel_evaluation.metrics.run_summary` (``success`` by our rule and
+``success_paper_rule`` by the paper's, the closure speed success is judged on,
+``closure_normal_mps``, along the capture plane's normal, beside ``closure_tanker_x_mps``, the
+windowed and the full-phase RMSE, ...) plus the run's identity (``scenario``, ``seed``,
+``controller``, ``controller_name``), ``outcome`` and ``rejected_inputs``. Non-finite numbers
+are null.
+
+``--json`` prints that same object as one line on stdout; everything meant for a person (the
+start line, the metrics text, the nodes' prefixed output) goes to stderr instead.
 
 A run stopped by SIGINT/SIGTERM is no docking result: the summary says ``"interrupted": true``
 and the time reached, and the command exits 130/143. A stall (no new lockstep step within
 ``--stall-timeout-s``) exits 4 naming the nodes that have not answered, a node that died 3
-(docs/exit-statuses.md); the bag is closed either way and its summary says what happened.
+(docs/exit-statuses.md); the bag is closed either way and its summary (printed too with
+``--json``) says what happened.
 """
 
 from __future__ import annotations
@@ -25,10 +38,11 @@ import argparse
 import json
 import math
 import signal
+import sys
 import tempfile
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TextIO
 
 from refuel_bringup.cli_errors import (
     EXIT_DOMAIN_BUSY,
@@ -49,6 +63,8 @@ SWITCH_DOCKING_PARAMETER = "switch.docking_controller"
 #: The recorder's node and its parameter naming the bag folder.
 RECORDER_NODE = "recorder_node"
 RECORDER_OUTPUT_PARAMETER = "output"
+#: The scenario ``refuel mission`` flies without arguments: the whole mission.
+DEFAULT_SCENARIO = "full"
 #: ``outcome`` of summary.json for each exit status of the launch (0: the run flew to its end).
 _OUTCOMES = {
     0: "completed",
@@ -60,10 +76,21 @@ _OUTCOMES = {
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "scenario", nargs="?", default="default", help="embedded scenario name or YAML path"
+        "scenario",
+        nargs="?",
+        default=DEFAULT_SCENARIO,
+        help="embedded scenario name or YAML path (default: full, the whole mission: SAC "
+        "rendezvous from the observation area, handover at 10 m, AMPC docking; default: the "
+        "docking phase alone from the 10 m handover point)",
     )
     parser.add_argument(
         "--seed", type=int, default=None, help="run seed (start offsets, turbulence)"
+    )
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print the summary (summary.json's object) as one JSON line on stdout; the text "
+        "for a person and the nodes' output go to stderr",
     )
     parser.add_argument(
         "--controller",
@@ -173,6 +200,7 @@ def run(args: argparse.Namespace) -> int:
         compute_metrics,
         format_metrics,
         rejections_from_bag,
+        run_summary,
         trace_from_bag,
     )
     from refuel_evaluation.plots import plot_run
@@ -181,6 +209,7 @@ def run(args: argparse.Namespace) -> int:
     from refuel_bringup.orchestration import LaunchError, ProcessManager
     from refuel_bringup.scenario import launch_description_from
 
+    text: TextIO = sys.stderr if args.json else sys.stdout
     overrides = list(args.overrides)
     if args.seed is not None:
         overrides.append(f"seed:={args.seed}")
@@ -209,39 +238,45 @@ def run(args: argparse.Namespace) -> int:
         recorder = next(n for n in description.nodes if n.name == RECORDER_NODE)
         bag = Path(dict(recorder.parameters)[RECORDER_OUTPUT_PARAMETER])
         print(
-            f"refuel mission: scenario {scenario.name}, seed {scenario.seed}, "
-            f"docking controller {scenario.docking_controller} (/{source}/actuator_cmd), "
-            f"recording to {bag}",
+            f"refuel mission: scenario {scenario.name} ({scenario.phase.value} phase), "
+            f"seed {scenario.seed}, docking controller {scenario.docking_controller} "
+            f"(/{source}/actuator_cmd), recording to {bag}",
+            file=text,
             flush=True,
         )
-        with ProcessManager(description) as manager:
+        with ProcessManager(description, stdout=text) as manager:
             status = manager.run()
     identity = {
         "scenario": scenario.name,
+        "phase": scenario.phase.value,
         "seed": scenario.seed,
         "controller": scenario.docking_controller,
         "controller_name": source,
     }
     if status != 0:
-        return _not_flown_to_the_end(bag, status, manager, identity)
+        return _not_flown_to_the_end(bag, status, manager, identity, args.json, text)
     trace = trace_from_bag(bag, scenario.tanker_track_rad)
     metrics = compute_metrics(trace)
     closure_normal = closure_normal_from_bag(bag) if metrics.crossed else math.nan
-    print(_with_both_closures(format_metrics(metrics), metrics.crossed, closure_normal))
+    print(_with_both_closures(format_metrics(metrics), metrics.crossed, closure_normal), file=text)
     plot = plot_run(
         trace,
         metrics,
         bag / "run.png",
         f"{scenario.name} seed {scenario.seed} {scenario.docking_controller}",
     )
-    summary: dict[str, Any] = dict(metrics.as_dict())
-    summary["closure_tanker_x_mps"] = summary.pop("closure_speed_mps")
-    summary["closure_normal_mps"] = closure_normal
     rejections = rejections_from_bag(bag)
-    summary["rejected_inputs"] = rejections
-    print(_format_rejections(rejections))
-    _write_summary(bag, {**identity, "interrupted": False, "outcome": "completed", **summary})
-    print(f"bag: {bag}  (refuel bag info {bag}); plot: {plot}")
+    print(_format_rejections(rejections), file=text)
+    summary = {
+        **identity,
+        "outcome": "completed",
+        **run_summary(metrics, closure_normal, str(bag), interrupted=False),
+        "rejected_inputs": rejections,
+    }
+    _write_summary(bag, summary)
+    print(f"bag: {bag}  (refuel bag info {bag}); plot: {plot}", file=text, flush=True)
+    if args.json:
+        print(json.dumps(_json_safe(summary)), flush=True)
     return 0
 
 
@@ -261,21 +296,28 @@ def _format_rejections(rejections: dict[str, dict[str, int]]) -> str:
 
 def _write_summary(bag: Path, summary: dict[str, Any]) -> None:
     """``summary.json`` in the bag folder (non-finite numbers as null)."""
-    plain = {
-        k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-        for k, v in summary.items()
-    }
-    (bag / "summary.json").write_text(json.dumps(plain, indent=2))
+    (bag / "summary.json").write_text(json.dumps(_json_safe(summary), indent=2))
 
 
 def _not_flown_to_the_end(
-    bag: Path, status: int, manager: ProcessManager, identity: dict[str, Any]
+    bag: Path,
+    status: int,
+    manager: ProcessManager,
+    identity: dict[str, Any],
+    as_json: bool = False,
+    text: TextIO = sys.stdout,
 ) -> int:
     """An interrupted (returns ``status``, 130/143) or failed run (raises CliError with
-    ``status``): a summary that says so, never a docking result."""
+    ``status``): a summary that says so, never a docking result (with ``as_json``, also printed
+    as one JSON line on stdout; the text goes to ``text``)."""
     reached = _time_reached_s(bag)
     interrupted = manager.interrupt_signal is not None
-    summary: dict[str, Any] = {**identity, "interrupted": interrupted, "t_reached_s": reached}
+    summary: dict[str, Any] = {
+        **identity,
+        "interrupted": interrupted,
+        "t_reached_s": reached,
+        "bag": str(bag) if bag.is_dir() else None,
+    }
     if interrupted:
         assert manager.interrupt_signal is not None
         name = signal.Signals(manager.interrupt_signal).name
@@ -284,11 +326,15 @@ def _not_flown_to_the_end(
         summary.update(outcome=_OUTCOMES.get(status, "failed"), failures=list(manager.failures))
     if bag.is_dir():
         _write_summary(bag, summary)
+    if as_json:
+        print(json.dumps(_json_safe(summary)), flush=True)
     when = "before the run started" if reached is None else f"at t = {reached:.2f} s"
     if interrupted:
-        print(f"interrupted {when} ({summary['signal']}): no docking result", flush=True)
+        print(f"interrupted {when} ({summary['signal']}): no docking result", file=text,
+              flush=True)
         if bag.is_dir():
-            print(f"bag (up to the stop): {bag}  (refuel bag info {bag})", flush=True)
+            print(f"bag (up to the stop): {bag}  (refuel bag info {bag})", file=text,
+                  flush=True)
         return status
     where = f"; bag (up to the failure): {bag}" if bag.is_dir() else ""
     raise CliError(
@@ -330,50 +376,18 @@ def _with_both_closures(text: str, crossed: bool, closure_normal_mps: float) -> 
 
 def closure_normal_from_bag(bag: Path) -> float:
     """Closure speed [m/s] of the first crossing recorded in ``bag`` along the capture plane's
-    normal (what success is judged on; refuel_drogue_node.capture): with s_k the probe tip's
-    distance ahead of the plane at step k, along the drogue axis of step k (the x axis of
-    ``/drogue_pose`` points forward, against the axis), closure = (s_{k-1} - s_k) / dt for the
-    step k of the first contact/miss ``/refuel/event``. NaN when the bag lacks what it needs."""
-    import numpy as np
-    from refuel_core.frames import dcm_from_quat, enu_to_ned
-    from refuel_msgs_py.gen.refuel_msgs import DockingEvent
-    from refuel_recording.bag_reader import open_bag
+    normal: :func:`refuel_evaluation.metrics.closure_normal_from_bag` (NaN when the bag lacks
+    what it needs)."""
+    from refuel_evaluation.metrics import closure_normal_from_bag as from_bag
 
-    crossing_kinds = (DockingEvent.KIND_CONTACT, DockingEvent.KIND_MISS)
-    probe: dict[int, tuple[float, Any]] = {}
-    drogue: dict[int, tuple[tuple[int, int], Any]] = {}
-    axis_at: dict[tuple[int, int], Any] = {}
-    event_step: int | None = None
-    topics = ["/receiver/state", "/drogue/state", "/drogue_pose", "/refuel/event"]
-    with open_bag(bag) as reader:
-        for m in reader.messages(topics=[t for t in topics if t in reader.topics]):
-            msg = m.message
-            if m.topic == "/refuel/event":
-                if event_step is None and msg.kind in crossing_kinds:
-                    event_step = int(msg.step)
-                continue
-            stamp = (int(msg.header.stamp.sec), int(msg.header.stamp.nanosec))
-            if m.topic == "/receiver/state":
-                p = msg.probe_tip_map_m
-                probe[int(msg.step)] = (stamp[0] + stamp[1] * 1e-9, enu_to_ned([p.x, p.y, p.z]))
-            elif m.topic == "/drogue/state":
-                p = msg.position_map_m
-                drogue[int(msg.step)] = (stamp, enu_to_ned([p.x, p.y, p.z]))
-            else:
-                q = msg.pose.orientation
-                forward_enu = dcm_from_quat([q.x, q.y, q.z, q.w])[:, 0]
-                axis_at[stamp] = -enu_to_ned(forward_enu)
-    if event_step is None:
-        return math.nan
-    ahead: list[tuple[float, float]] = []
-    for k in (event_step - 1, event_step):
-        if k not in probe or k not in drogue or drogue[k][0] not in axis_at:
-            return math.nan
-        t_k, tip = probe[k]
-        stamp, centre = drogue[k]
-        ahead.append((t_k, float(np.dot(tip - centre, axis_at[stamp]))))
-    (t_prev, s_prev), (t_now, s_now) = ahead
-    return (s_prev - s_now) / (t_now - t_prev) if t_now > t_prev else math.nan
+    return from_bag(bag)
+
+
+def _json_safe(value: Any) -> Any:
+    """:func:`refuel_evaluation.metrics.json_safe` (non-finite numbers as None)."""
+    from refuel_evaluation.metrics import json_safe
+
+    return json_safe(value)
 
 
 def _switch_listens_to(description: LaunchDescription, source: str) -> LaunchDescription:
