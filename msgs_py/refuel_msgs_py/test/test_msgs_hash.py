@@ -79,7 +79,7 @@ CONTRACT: dict[str, list[tuple[str, str]]] = {
         ("run_id", "uint64"),
         ("position_map_m", "geometry_msgs/msg/Point"),
         ("velocity_map_mps", "geometry_msgs/msg/Vector3"), ("tension_attach_n", "float64"),
-        ("hose_points_map_m", "geometry_msgs/msg/Point[]"), ("engaged", "bool"),
+        ("hose_points_map_m", "geometry_msgs/msg/Point[]"), ("engaged", "bool"), ("valid", "bool"),
     ],
     "GuidanceCommand": [
         ("header", "std_msgs/msg/Header"), ("step", "uint64"),

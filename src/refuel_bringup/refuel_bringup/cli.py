@@ -75,9 +75,14 @@ COMMAND_MODULES: dict[str, tuple[str, str]] = {
     "launch": ("refuel_bringup.commands.launch", "start a node graph from a launch YAML"),
     "bench": ("refuel_bringup.commands.bench", "run the benchmarks (--json for machines)"),
     "faults": ("refuel_bringup.commands.faults", "run the fault-injection suites (issue 18)"),
-    "mission": ("refuel_bringup.commands.mission", "fly, record and evaluate one docking run"),
+    "mission": (
+        "refuel_bringup.commands.mission",
+        "fly, record and evaluate one mission (default: the whole approach)",
+    ),
     "evaluate": ("refuel_bringup.commands.evaluate", "docking metrics and plots from bags"),
-    "montecarlo": ("refuel_bringup.commands.montecarlo", "seeded docking campaigns (pool or Ray)"),
+    "montecarlo": (
+        "refuel_bringup.commands.montecarlo", "seeded campaigns (pool or Ray), one table"
+    ),
     "train": ("refuel_bringup.commands.train", "train the SAC (or DDPG) rendezvous agent"),
 }
 
