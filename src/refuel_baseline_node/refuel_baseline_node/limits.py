@@ -25,10 +25,6 @@ FloatArray = npt.NDArray[np.float64]
 #: Throttle range [-] (DESIGN §3: throttle 0..1).
 THROTTLE_MIN = 0.0
 THROTTLE_MAX = 1.0
-#: Command held by a controller that has no good command yet (a bad first tick): neutral surfaces
-#: and mid throttle; the trim is unknown before the first valid state, and any later tick holds
-#: the last good (clipped) request instead.
-NEUTRAL_COMMAND = ActuatorCommand(0.0, 0.0, 0.0, 0.5 * (THROTTLE_MIN + THROTTLE_MAX))
 #: Relative slack on the rate test so that a request exactly at the limit, after float round-off,
 #: is not counted (1e-9 of the per-tick step, far below any physical meaning).
 RATE_TEST_RELATIVE_SLACK = 1e-9

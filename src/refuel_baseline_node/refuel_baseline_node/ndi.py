@@ -62,6 +62,7 @@ import numpy.typing as npt
 from refuel_core.frames import dcm_body_to_ned, tanker_to_ned
 from refuel_core.params import ParameterError, param
 from refuel_core.records import (
+    NEUTRAL_COMMAND,
     ActuatorCommand,
     AircraftState,
     ControllerStatus,
@@ -70,7 +71,7 @@ from refuel_core.records import (
 )
 from refuel_sim_node.rigid_body_model import RigidBodyModel, StateIndex
 
-from refuel_baseline_node.limits import NEUTRAL_COMMAND, ActuatorLimitParams, SaturationMonitor
+from refuel_baseline_node.limits import ActuatorLimitParams, SaturationMonitor
 from refuel_baseline_node.pid import DEFAULT_DT_S, AntiWindup, PidLoop
 from refuel_baseline_node.reference import (
     DockingReference,

@@ -51,6 +51,7 @@ import numpy.typing as npt
 from refuel_core.constants import G0_MPS2
 from refuel_core.params import ParameterError, param
 from refuel_core.records import (
+    NEUTRAL_COMMAND,
     ActuatorCommand,
     AircraftState,
     ControllerStatus,
@@ -58,7 +59,7 @@ from refuel_core.records import (
     DrogueState,
 )
 
-from refuel_baseline_node.limits import NEUTRAL_COMMAND, ActuatorLimitParams, SaturationMonitor
+from refuel_baseline_node.limits import ActuatorLimitParams, SaturationMonitor
 from refuel_baseline_node.reference import DockingReference, ReferenceParams, TrackingError
 
 FloatArray = npt.NDArray[np.float64]
@@ -257,7 +258,7 @@ class FixedGains:
 
 def _safe_command(previous: ActuatorCommand | None) -> ActuatorCommand:
     """Held command for a bad tick: the last good request (clipped by the caller), else
-    :data:`~refuel_baseline_node.limits.NEUTRAL_COMMAND`."""
+    :data:`~refuel_core.records.NEUTRAL_COMMAND`."""
     return previous if previous is not None else NEUTRAL_COMMAND
 
 

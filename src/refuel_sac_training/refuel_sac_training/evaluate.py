@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from refuel_core.frames import ned_to_tanker
+from refuel_core.statistics import wilson_interval
 from refuel_sac_node.geometry import Outcome, envelope_check
 from refuel_sac_node.policy import SHIPPED_POLICY_PATH, SacPolicy, SacRendezvousController
 
@@ -41,21 +42,6 @@ from refuel_sac_training.train import EVALUATION_SEED_BASE, SELECTION_SEED_BASE
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Two-sided 95 % normal quantile for the Wilson score interval.
-Z_95 = 1.959963984540054
-
-
-def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
-    """Wilson score interval (Wilson, JASA 22, 1927) of a binomial proportion; (0, 1) for n = 0."""
-    if n <= 0:
-        return 0.0, 1.0
-    if not 0 <= successes <= n:
-        raise ValueError(f"successes {successes} outside [0, {n}]")
-    p = successes / n
-    z2 = z * z
-    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
-    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 @dataclass(frozen=True)
