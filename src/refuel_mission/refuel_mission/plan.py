@@ -97,6 +97,7 @@ class MissionPlan:
         return (
             ("scenario_file", str(scenario_file)),
             ("end_hold_s", self.end_hold_s),
+            ("wait_for_start", True),
             *pacing,
         )
 

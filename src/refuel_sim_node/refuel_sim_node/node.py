@@ -27,6 +27,7 @@ from refuel_graph.runtime import Node
 from refuel_msgs_py import convert, from_time_msg, to_time_msg
 from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, DrogueState, ModeStatus
 from refuel_msgs_py.gen.rosgraph_msgs import Clock
+from refuel_msgs_py.gen.std_msgs import UInt64
 from refuel_msgs_py.gen.tf2_msgs import TFMessage
 
 from refuel_graph import qos
@@ -38,6 +39,8 @@ NODE_NAME = "sim_node"
 DROGUE_TOPIC = "/drogue/state"
 COMMAND_TOPIC = "/receiver/actuator_cmd"
 MODE_TOPIC = "/refuel/mode"
+#: The launcher's go (std_msgs/UInt64 holding the run identity, transient-local).
+START_TOPIC = "/refuel/start"
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,11 @@ class SimNodeParams:
     publish_tf: bool = param(True, "publish map -> receiver and map -> tanker on /tf")
     end_hold_s: float = param(
         2.0, "simulated time flown after the mode switch reports CONTACT or BREAKAWAY [s]", low=0.0
+    )
+    wait_for_start: bool = param(
+        False,
+        "hold step 0 until the launcher's /refuel/start names this run (the graph is ready, the "
+        "recorder subscribed to every topic: no message of the run goes unrecorded)",
     )
     resend_after_s: float = param(
         0.5,
@@ -85,6 +93,9 @@ class SimNode:
         n.create_subscription(DrogueState, DROGUE_TOPIC, self._on_drogue, qos.DEFAULT)
         n.create_subscription(ActuatorCommand, COMMAND_TOPIC, self._on_command, qos.DEFAULT)
         n.create_subscription(ModeStatus, MODE_TOPIC, self._on_mode, qos.DEFAULT)
+        self._started = not self.params.wait_for_start
+        if self.params.wait_for_start:
+            n.create_subscription(UInt64, START_TOPIC, self._on_start, qos.TRANSIENT_LOCAL)
         self._end_s = scenario.time_limit_s
         self._latest_command = self.sim.trim_command()
         # Lockstep: what has arrived for the current step (command, and whether its mode did).
@@ -97,9 +108,15 @@ class SimNode:
         else:
             n.create_timer(scenario.control_period_s, self._on_wall_tick)
 
+    def _on_start(self, msg: UInt64) -> None:
+        if int(msg.data) == self.node.run_id:
+            self._started = True
+
     def _on_drogue(self, msg: DrogueState) -> None:
         if self.sim.placed or msg.step != 0 or not self.gate.admit(DROGUE_TOPIC, msg):
             return
+        if not self._started:
+            return  # the drogue announces step 0 again until the launcher says go
         drogue = convert.drogue_state_from_msg(msg)
         if drogue is None:
             self.node.get_logger().error("initial drogue state is not finite; waiting for another")

@@ -38,17 +38,19 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import FrameType, TracebackType
 from typing import IO, Protocol, TextIO, runtime_checkable
 
 from refuel_core.threads import single_thread_environment
-from refuel_graph.graph import EndpointInfo, GraphSnapshot
+from refuel_graph.graph import EndpointInfo, GraphSnapshot, TopicInfo
 from refuel_graph.qos import DEFAULT as DEFAULT_QOS
+from refuel_graph.qos import TRANSIENT_LOCAL as TRANSIENT_LOCAL_QOS
 from refuel_graph.qos import compatible
-from refuel_graph.runtime import RUN_ID, Node, RawSample, Subscription
+from refuel_graph.runtime import RUN_ID, Node, Publisher, RawSample, Subscription
 from refuel_msgs_py import deserialize
+from refuel_msgs_py.gen.std_msgs import UInt64
 
 from refuel_bringup.cli_errors import (
     EXIT_DOMAIN_BUSY,
@@ -57,7 +59,7 @@ from refuel_bringup.cli_errors import (
     EXIT_STALLED,
     exit_status_of_signal,
 )
-from refuel_bringup.orchestration.launch_file import LaunchDescription, NodeSpec
+from refuel_bringup.orchestration.launch_file import RECORDER_MODULE, LaunchDescription, NodeSpec
 
 #: Exit status of a launch in which something went wrong (not a death, stall or interrupt).
 EXIT_FAILED = EXIT_FAILURE
@@ -80,6 +82,11 @@ POLL_PERIOD_S = 0.1
 #: How long the launch listens for another refuel graph on the domain before it starts [s]
 #: (loopback discovery takes well under a second).
 DOMAIN_CHECK_S = 1.0
+#: Topics the readiness check does not require the recorder to read (ROS 2 plumbing the
+#: recorder skips in record-all mode, and the launcher's own go).
+UNRECORDED_TOPICS = ("/rosout", "/parameter_events", "/refuel/start")
+#: The launcher's go to the sim of its run (refuel_sim_node.node's START_TOPIC).
+START_TOPIC = "/refuel/start"
 #: Topics only a refuel graph's sim and mode switch publish: a publisher of one of them before
 #: our nodes start is another graph.
 GRAPH_MARKER_TOPICS = ("/receiver/state", "/refuel/mode")
@@ -146,6 +153,7 @@ class _RuntimeProbe:
         self._steps: dict[str, int] = {}
         self._run_id: int | None = None
         self._foreign: set[int] = set()
+        self._start: Publisher | None = None
 
     def set_run_id(self, run_id: int | None) -> None:
         """Follow only the messages of run ``run_id`` (None: every message)."""
@@ -157,6 +165,13 @@ class _RuntimeProbe:
 
     def snapshot(self) -> GraphSnapshot:
         return self._node.graph()
+
+    def announce_start(self, run_id: int) -> None:
+        """Say go to the run's sim (``/refuel/start``, transient-local, so a late reader gets
+        it too): the graph is ready and the recorder listens to every topic."""
+        if self._start is None:
+            self._start = self._node.create_publisher(UInt64, START_TOPIC, TRANSIENT_LOCAL_QOS)
+        self._start.publish(UInt64(data=run_id))
 
     def watch(self, topic: str, ros_type: str) -> None:
         def keep(sample: RawSample) -> None:
@@ -308,6 +323,7 @@ def readiness_problems(
     snapshot: GraphSnapshot,
     node_names: Sequence[str],
     wait_for_topics: Sequence[str] | None,
+    recorder: str | None = None,
 ) -> list[str]:
     """What still keeps the graph from being ready (empty: ready).
 
@@ -353,6 +369,27 @@ def readiness_problems(
         for pub in (p for p in pubs if launched(p)):
             if not any(_matches(pub, s) for s in subs):
                 problems.append(f"{topic}: publisher of {pub.node_name} has no matching reader")
+    if recorder is not None:
+        problems += _unrecorded(topics, launched, recorder)
+    return problems
+
+
+def _unrecorded(
+    topics: Mapping[str, TopicInfo],
+    launched: Callable[[EndpointInfo], bool],
+    recorder: str,
+) -> list[str]:
+    """Topics a launched node publishes that the recorder (fully qualified ``recorder``) does not
+    yet read from every such writer: until it does, a message of the run could go unrecorded."""
+    name = recorder.rsplit("/", 1)[-1]
+    problems = []
+    for topic, info in topics.items():
+        if topic in UNRECORDED_TOPICS or any(t.startswith("_") for t in topic.split("/") if t):
+            continue
+        ours = [p for p in info.publishers if launched(p) and p.node_name != name]
+        readers = [s for s in info.subscriptions if s.node_name == name]
+        if ours and not all(any(_matches(p, r) for r in readers) for p in ours):
+            problems.append(f"{topic}: not yet recorded by {name}")
     return problems
 
 
@@ -509,7 +546,10 @@ class ProcessManager:
             if self._ended_badly():
                 return False
             problems = readiness_problems(
-                self._probe.snapshot(), self._ros_node_names(), self.description.wait_for_topics
+                self._probe.snapshot(),
+                self._ros_node_names(),
+                self.description.wait_for_topics,
+                self._recorder_name(),
             )
             if not problems:
                 self.ready = True
@@ -618,6 +658,7 @@ class ProcessManager:
                 if self.processes and not self.failures:
                     self.wait_ready()
                 if self.ready:
+                    self._announce_start()
                     self._supervise(duration_s)
             finally:
                 self.stop()
@@ -683,6 +724,24 @@ class ProcessManager:
                 self.log("every node has exited")
                 return
             self._stop_event.wait(POLL_PERIOD_S)
+
+    def _recorder_name(self) -> str | None:
+        """The recording node of a launch that gives its nodes a run identity (a mission), whose
+        readiness then includes the recorder reading every topic; None otherwise."""
+        if self.run_id is None:
+            return None
+        for p in self.processes:
+            if p.spec.module == RECORDER_MODULE and p.returncode is None:
+                return f"/{p.spec.name}"
+        return None
+
+    def _announce_start(self) -> None:
+        """Release the lockstep (a launch with a run identity holds its sim until the graph is
+        ready, so that the recorder misses no message of the run)."""
+        announce = getattr(self._probe, "announce_start", None)
+        if self.run_id is not None and announce is not None:
+            announce(self.run_id)
+            self.log(f"run {self.run_id}: go")
 
     def _domain_taken(self) -> bool:
         """Whether another refuel graph already runs on this DDS domain: a publisher of a
