@@ -370,7 +370,24 @@ def readiness_problems(
             if not any(_matches(pub, s) for s in subs):
                 problems.append(f"{topic}: publisher of {pub.node_name} has no matching reader")
     if recorder is not None:
+        problems += _undiscovered(snapshot, ours)
         problems += _unrecorded(topics, launched, recorder)
+    return problems
+
+
+def _undiscovered(snapshot: GraphSnapshot, ours: set[str]) -> list[str]:
+    """Launched nodes whose announced endpoints (ros_discovery_info) are not all discovered yet:
+    a topic of theirs could still be missing from the picture (and from the recording)."""
+    known = {e.gid for e in snapshot.endpoints}
+    problems = []
+    for node in snapshot.nodes:
+        if node.fully_qualified_name not in ours:
+            continue
+        missing = [g for g in (*node.writer_gids, *node.reader_gids) if g not in known]
+        if missing:
+            problems.append(
+                f"{node.fully_qualified_name}: {len(missing)} endpoints not yet discovered"
+            )
     return problems
 
 
