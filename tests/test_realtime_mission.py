@@ -10,9 +10,11 @@ with the node-died status naming the AMPC, and its bag is closed.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -29,21 +31,6 @@ BREAKAWAY_WITHIN_S = 0.1
 _NS = 1e-9
 
 
-def _pid_of(module: str, domain: int) -> int | None:
-    """The process running ``python -m module`` with ROS_DOMAIN_ID=domain, if any."""
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            cmdline = (entry / "cmdline").read_bytes().split(b"\0")
-            environ = (entry / "environ").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if module.encode() in cmdline and f"ROS_DOMAIN_ID={domain}".encode() in environ:
-            return int(entry.name)
-    return None
-
-
 def test_dead_controller_breaks_away_within_100_ms(tmp_path: Path) -> None:
     domain = pick_domain_id()
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
@@ -52,22 +39,33 @@ def test_dead_controller_breaks_away_within_100_ms(tmp_path: Path) -> None:
            "--realtime", "--out", str(out), "-p", "time_limit_s:=30"]
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
-    try:
-        ready = None
+    lines: list[str] = []
+    ready = threading.Event()
+
+    def drain() -> None:
+        # Keep reading, so the launcher never blocks on a full pipe.
         assert proc.stdout is not None
         for line in proc.stdout:
+            lines.append(line)
             if "graph ready" in line:
-                ready = time.monotonic()
-                break
-        assert ready is not None, "the graph never became ready"
+                ready.set()
+
+    reader = threading.Thread(target=drain, daemon=True)
+    reader.start()
+    try:
+        assert ready.wait(120), "the graph never became ready:\n" + "".join(lines[-40:])
         time.sleep(KILL_AFTER_S)
-        pid = _pid_of("refuel_ampc_node.node", domain)
-        assert pid is not None, "no ampc_node process found"
-        os.kill(pid, signal.SIGKILL)
-        rest, _ = proc.communicate(timeout=120)
+        pids = [int(m.group(1)) for line in lines
+                if (m := re.search(r"started ampc_node \(pid (\d+)\)", line))]
+        assert pids, "no ampc_node started:\n" + "".join(lines[-40:])
+        assert proc.poll() is None, "the run ended before the kill:\n" + "".join(lines[-40:])
+        os.kill(pids[0], signal.SIGKILL)
+        proc.wait(timeout=120)
+        reader.join(timeout=10)
     finally:
         if proc.poll() is None:
             proc.kill()
+    rest = "".join(lines)
     assert proc.returncode == EXIT_NODE_DIED, rest[-3000:]
     assert "ampc_node died" in rest
     last_command_ns = None
