@@ -50,7 +50,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from refuel_core.config_files import ConfigFileNotFoundError, config_file
+from refuel_core.config_files import ConfigFileNotFoundError, candidate_dirs, config_file
 from refuel_core.params import YamlFileError, load_yaml, read_yaml_file
 from refuel_core.scenarios import embedded_scenario_path, embedded_scenarios
 from refuel_graph.names import InvalidNameError, validate_node_name
@@ -68,6 +68,8 @@ DEFAULT_STALL_TIMEOUT_S = 20.0
 RECORDER_MODULE = "refuel_recording.node"
 #: File name ending of the launch files ``refuel launch NAME`` finds in the shipped config.
 LAUNCH_SUFFIX = "_launch.yaml"
+#: The package whose config/ holds the shipped launch files.
+BRINGUP_PACKAGE = "refuel_bringup"
 #: A ``params_file`` naming a package's shipped configuration: ``package://<package>/<file>``.
 PACKAGE_URL_PREFIX = "package://"
 
@@ -357,15 +359,9 @@ def parse(doc: Any, source: Path) -> LaunchDescription:
 
 def shipped_config_dirs() -> list[Path]:
     """Folders holding refuel_bringup's shipped YAML: the source tree's ``config/`` (editable
-    install) and, inside a ROS 2 workspace, ``share/refuel_bringup/config``."""
-    dirs = [Path(__file__).resolve().parents[2] / "config"]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        dirs.append(Path(get_package_share_directory("refuel_bringup")) / "config")
-    except Exception:  # no ROS 2 here, or the package is not installed in a workspace
-        pass
-    return [d for d in dirs if d.is_dir()]
+    install) and, inside a ROS 2 workspace, ``share/refuel_bringup/config`` (the one lookup of
+    :func:`refuel_core.config_files.candidate_dirs`)."""
+    return [d for d in candidate_dirs(BRINGUP_PACKAGE) if d.is_dir()]
 
 
 def _embedded_scenario(name: str) -> Path | None:
