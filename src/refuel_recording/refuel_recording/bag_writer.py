@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import enum
 import math
+import re
 import threading
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -61,6 +62,18 @@ MAX_TIMESTAMP_NS = 2**63 - 1
 _QOS_INFINITE = QosTime(sec=9223372036, nsec=854775807)
 #: Smallest valid CDR payload: the 4-byte encapsulation header (DESIGN §2: ``00 01 00 00``).
 CDR_HEADER_BYTES = 4
+
+
+#: ``ros_distro`` of our bags' metadata.yaml: refuel speaks ROS 2 Jazzy's wire protocol and
+#: message definitions (rosbags' writer puts its own name there; ``ros2 bag info`` shows it).
+ROS_DISTRO = "jazzy"
+_ROSBAGS_DISTRO_LINE = re.compile(r"^(\s*ros_distro:\s*)rosbags\s*$", re.MULTILINE)
+
+
+def _name_distro(metadata: Path) -> None:
+    """Write :data:`ROS_DISTRO` into a finished bag's ``metadata.yaml``."""
+    text = metadata.read_text()
+    metadata.write_text(_ROSBAGS_DISTRO_LINE.sub(rf"\g<1>{ROS_DISTRO}", text))
 
 
 class Integrity(enum.Enum):
@@ -209,6 +222,10 @@ class BagWriter:
                 raise BagWriterError(f"closing bag {self.path} failed: {exc}") from exc
             finally:
                 self._storage = None
+            try:
+                _name_distro(self.path / "metadata.yaml")
+            except OSError as exc:
+                raise BagWriterError(f"naming the distro of bag {self.path}: {exc}") from exc
 
     def abort(self) -> None:
         """Close the file without summary or ``metadata.yaml`` (as if the process had died)."""
