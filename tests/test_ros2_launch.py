@@ -11,18 +11,18 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from refuel_bringup import orchestration
 from refuel_bringup.commands import mission
 from refuel_bringup.orchestration.launch_file import LaunchDescription
 from refuel_bringup.ros2_launch import START_GATE_NAME, mission_description, process_commands
+
+from refuel_bringup import orchestration
 
 LAUNCH_DIR = Path(__file__).resolve().parents[1] / "src" / "refuel_bringup" / "launch"
 RUN_ID = re.compile(r"run_id:=\d+|--run-id \d+")
 STAMP = re.compile(r"_\d{8}T\d{6}Z")
 
 
-class _Captured(Exception):
+class _CapturedError(Exception):
     def __init__(self, description: LaunchDescription) -> None:
         super().__init__("captured")
         self.description = description
@@ -39,14 +39,14 @@ class _FakeManager:
         return None
 
     def run(self) -> int:
-        raise _Captured(self.description)
+        raise _CapturedError(self.description)
 
 
 def _refuel_mission(monkeypatch: pytest.MonkeyPatch, argv: list[str]) -> LaunchDescription:
     parser = argparse.ArgumentParser()
     mission.add_arguments(parser)
     monkeypatch.setattr(orchestration, "ProcessManager", _FakeManager)
-    with pytest.raises(_Captured) as caught:
+    with pytest.raises(_CapturedError) as caught:
         mission.run(parser.parse_args(argv))
     return caught.value.description
 
