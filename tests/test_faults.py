@@ -4,6 +4,7 @@ loop against ``run_docking``, and the AMPC's QP injection seam."""
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
@@ -15,6 +16,7 @@ from refuel_evaluation.faults import (
     command_loss,
     configuration,
     fuzzing,
+    node_fuzzing,
     qp_failure,
     solve_time,
 )
@@ -22,6 +24,7 @@ from refuel_evaluation.faults.common import Profile
 from refuel_evaluation.faults.runner import NOT_IMPLEMENTED, run_faults
 from refuel_mission.inprocess import run_docking
 from refuel_mission.registry import make_controller
+from refuel_msgs_py import convert
 
 SEED = 3
 
@@ -108,3 +111,32 @@ def test_unknown_suite_is_refused() -> None:
         assert "no_such_suite" in str(exc)
     else:
         raise AssertionError("unknown suite accepted")
+
+
+#: Failure lines of the node-callback fuzzing that are known product findings (reported): the
+#: drogue integrates up to any stamp of its own run (a stamp 2e9 s ahead keeps it busy), and the
+#: sim leaves out of its gate counts the drogue states it no longer listens to.
+KNOWN_NODE_FUZZ_FINDINGS = (
+    "drogue_node /receiver/state: ",
+    "sim_node /drogue/state: ",
+)
+
+
+def test_node_callback_fuzzing_small() -> None:
+    result = node_fuzzing.run_suite(Profile.QUICK, 11, messages=20)
+    nodes = result.figures["nodes"]
+    assert set(nodes) == {"drogue_node", "sim_node", "controller_host_pid", "mode_switch_node"}
+    for figures in nodes.values():
+        assert not any(figures["published_non_finite"].values())
+        for topic in figures["inputs"].values():
+            assert topic["messages"] == 20 and topic["exceptions"] == 0
+    assert nodes["sim_node"]["final_step"] > 0 and nodes["mode_switch_node"]["final_step"] > 0
+    unknown = [f for f in result.failures if not f.startswith(KNOWN_NODE_FUZZ_FINDINGS)]
+    assert not unknown, unknown
+
+
+def test_non_finite_walk_finds_nested_numbers() -> None:
+    msg = convert.drogue_state_to_msg(fuzzing.drogue(np.random.default_rng(0)), 1, False)
+    assert node_fuzzing.non_finite_numbers(msg) == 0
+    msg.velocity_map_mps.y = math.inf
+    assert node_fuzzing.non_finite_numbers(msg) == 1

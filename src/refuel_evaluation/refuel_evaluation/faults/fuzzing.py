@@ -6,7 +6,7 @@ numbers are replaced by NaN, +-Inf, huge values or random ones, frame ids and st
 changed, hose-point arrays emptied, and the quaternion scaled off unit length. Every conversion
 must return a finite record or None, never raise; decoding truncated or random CDR must raise an
 ``Exception`` (a clean error), never crash. The node callbacks (``_on_*`` with their gates) are
-not fuzzed yet.
+fuzzed by :mod:`refuel_evaluation.faults.node_fuzzing`.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ FAR_STAMPS_S = (0.0, 2.0e9, 1.0e-9)
 MAX_RANDOM_BYTES = 512
 
 
-def _aircraft(rng: np.random.Generator) -> AircraftState:
+def aircraft(rng: np.random.Generator) -> AircraftState:
     def v() -> np.ndarray:
         return rng.normal(size=3)
 
@@ -41,7 +41,7 @@ def _aircraft(rng: np.random.Generator) -> AircraftState:
                          v() * 0.1, 60.0, 0.05, 0.0, v() * 0.05, 0.6, v(), v())
 
 
-def _drogue(rng: np.random.Generator) -> DrogueState:
+def drogue(rng: np.random.Generator) -> DrogueState:
     return DrogueState(float(rng.uniform(0, 100)), rng.normal(size=3), rng.normal(size=3), 100.0,
                        rng.normal(size=(int(rng.integers(0, 6)), 3)))
 
@@ -63,7 +63,7 @@ def _numeric_slots(msg: Any, path: str = "") -> list[tuple[Any, str]]:
     return slots
 
 
-def _mutate(msg: Any, rng: np.random.Generator) -> None:
+def mutate(msg: Any, rng: np.random.Generator) -> None:
     """Change one to three numbers of ``msg`` and, at random, its frame, stamp or arrays."""
     slots = _numeric_slots(msg)
     for _ in range(int(rng.integers(1, 4))):
@@ -104,9 +104,9 @@ def run_suite(profile: Profile, seed_base: int, messages: int | None = None) -> 
     rng = np.random.default_rng(seed_base)
     result = SuiteResult("fuzzing")
     makers: dict[str, tuple[Callable[[], Any], Callable[[Any], Any]]] = {
-        "aircraft_state": (lambda: convert.aircraft_state_to_msg(_aircraft(rng), 1),
+        "aircraft_state": (lambda: convert.aircraft_state_to_msg(aircraft(rng), 1),
                            convert.aircraft_state_from_msg),
-        "drogue_state": (lambda: convert.drogue_state_to_msg(_drogue(rng), 1, False),
+        "drogue_state": (lambda: convert.drogue_state_to_msg(drogue(rng), 1, False),
                          convert.drogue_state_from_msg),
         "actuator_command": (
             lambda: convert.command_to_msg(
@@ -119,7 +119,7 @@ def run_suite(profile: Profile, seed_base: int, messages: int | None = None) -> 
         cdr_clean = cdr_decoded = cdr_crashed = 0
         for _ in range(n):
             msg = make()
-            _mutate(msg, rng)
+            mutate(msg, rng)
             try:
                 with np.errstate(all="ignore"):
                     record = decode(msg)
@@ -155,6 +155,6 @@ def run_suite(profile: Profile, seed_base: int, messages: int | None = None) -> 
                           "cdr_crashes": cdr_crashed}
     result.trials = n * len(makers)
     result.figures = {"topics": figures,
-                      "not_covered": "node callbacks (_on_* with gate counts) not fuzzed yet"}
+                      "node_callbacks": "suite fuzzing_node_callbacks (node_fuzzing)"}
     result.wall_time_s = time.perf_counter() - start
     return result.finish()

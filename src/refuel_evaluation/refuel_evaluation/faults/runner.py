@@ -11,6 +11,7 @@ from refuel_evaluation.faults import (
     command_loss,
     configuration,
     fuzzing,
+    node_fuzzing,
     qp_failure,
     solve_time,
 )
@@ -22,6 +23,7 @@ SuiteRun = Callable[[Profile, int], SuiteResult]
 SUITES: dict[str, SuiteRun] = {
     "command_stream_loss": command_loss.run_suite,  # 1
     "fuzzing": fuzzing.run_suite,  # 4
+    "fuzzing_node_callbacks": node_fuzzing.run_suite,  # 4
     "qp_failure_injection": qp_failure.run_suite,  # 5
     "solve_time_monitor": solve_time.run_suite,  # 6
     "breakaway_criteria": breakaway_criteria.run_suite,  # 7
