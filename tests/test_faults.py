@@ -113,15 +113,6 @@ def test_unknown_suite_is_refused() -> None:
         raise AssertionError("unknown suite accepted")
 
 
-#: Failure lines of the node-callback fuzzing that are known product findings (reported): the
-#: drogue integrates up to any stamp of its own run (a stamp 2e9 s ahead keeps it busy), and the
-#: sim leaves out of its gate counts the drogue states it no longer listens to.
-KNOWN_NODE_FUZZ_FINDINGS = (
-    "drogue_node /receiver/state: ",
-    "sim_node /drogue/state: ",
-)
-
-
 def test_node_callback_fuzzing_small() -> None:
     result = node_fuzzing.run_suite(Profile.QUICK, 11, messages=20)
     nodes = result.figures["nodes"]
@@ -131,8 +122,9 @@ def test_node_callback_fuzzing_small() -> None:
         for topic in figures["inputs"].values():
             assert topic["messages"] == 20 and topic["exceptions"] == 0
     assert nodes["sim_node"]["final_step"] > 0 and nodes["mode_switch_node"]["final_step"] > 0
-    unknown = [f for f in result.failures if not f.startswith(KNOWN_NODE_FUZZ_FINDINGS)]
-    assert not unknown, unknown
+    # Both findings of this suite are fixed in the product: the drogue refuses a stamp far
+    # ahead (it integrated 2e9 s of hose), the sim counts every foreign drogue state.
+    assert result.failures == [] and result.passed
 
 
 def test_non_finite_walk_finds_nested_numbers() -> None:

@@ -11,6 +11,7 @@ see, :mod:`refuel_core.sensing`); the launch remaps the controllers' ``/drogue/s
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -36,6 +37,10 @@ from refuel_drogue_node.hose_params import HoseDrogueParams
 from refuel_graph import qos
 
 NODE_NAME = "drogue_node"
+#: Largest step forward in time a receiver state may ask of the hose [s]: fifty 20 ms control
+#: periods; the plant advances one period per step (a real-time sim that fell behind catches up
+#: well within it).
+MAX_TIME_JUMP_S = 1.0
 #: The receiver's state, the one lockstep input of the hose.
 RECEIVER_TOPIC = "/receiver/state"
 #: The measured drogue's topic (published when the scenario's sensing is not the truth).
@@ -106,13 +111,18 @@ class DrogueNode:
         if self.outputs.is_done(step):
             self.outputs.replay(step)
             return
+        t_s = from_time_msg(msg.header.stamp)
+        if not math.isfinite(t_s) or t_s - self.hose.t_s > MAX_TIME_JUMP_S:
+            # A stamp far ahead would make the hose integrate for ever (found by fuzzing): no
+            # plant of this run jumps like that, so the state is refused and counted.
+            self.gate.reject(RECEIVER_TOPIC, RejectCause.IMPLAUSIBLE)
+            return
         self._announce.cancel()
         receiver = convert.aircraft_state_from_msg(msg)
         if receiver is None:
             self.hose.rejected_inputs += 1  # counted like the core's own rejections
             self.gate.reject(RECEIVER_TOPIC, RejectCause.NON_FINITE)
             self.node.get_logger().warning("non-finite receiver state at step %d rejected", step)
-        t_s = from_time_msg(msg.header.stamp)
         self.reporter.sim_time_s = t_s
         result = self.hose.tick(t_s, receiver)
         messages = self._messages(step, receiver)

@@ -113,7 +113,7 @@ class SimNode:
             self._started = True
 
     def _on_drogue(self, msg: DrogueState) -> None:
-        if self.sim.placed or msg.step != 0 or not self.gate.admit(DROGUE_TOPIC, msg):
+        if not self.gate.admit(DROGUE_TOPIC, msg) or self.sim.placed or msg.step != 0:
             return
         if not self._started:
             return  # the drogue announces step 0 again until the launcher says go
@@ -127,7 +127,7 @@ class SimNode:
         """Only this run's mode switch flies the receiver: a command of another run, or one no
         actuator could mean (non-finite, implausible), is refused and counted and does not use
         up the step (the plant keeps waiting for its own command)."""
-        if not self.sim.placed or not self.gate.admit(COMMAND_TOPIC, msg):
+        if not self.gate.admit(COMMAND_TOPIC, msg) or not self.sim.placed:
             return
         command, _status = convert.command_from_msg(msg)
         problem = command_problem(command)
