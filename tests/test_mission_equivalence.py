@@ -173,7 +173,11 @@ def test_mode_switch_decides_each_step_alike_in_any_arrival_order(
             "/sac/actuator_cmd": lambda msg: node._on_command("sac", msg),
             "/ampc/actuator_cmd": lambda msg: node._on_command("ampc", msg),
         }
-        steps = sorted(rec["/receiver/actuator_cmd"])
+        # From the first step of which the bag holds every input (a recorder that joined one of
+        # the writers late misses its first steps; that is the recorder suite's business).
+        complete = [k for k in sorted(rec["/receiver/actuator_cmd"])
+                    if all(k in rec[t] for t in inputs)]
+        steps = [k for k in sorted(rec["/receiver/actuator_cmd"]) if k >= complete[0]]
         for k in steps:
             order = [t for t in inputs if k in rec[t]]
             rng.shuffle(order)

@@ -85,6 +85,10 @@ DOMAIN_CHECK_S = 1.0
 #: Topics the readiness check does not require the recorder to read (ROS 2 plumbing the
 #: recorder skips in record-all mode, and the launcher's own go).
 UNRECORDED_TOPICS = ("/rosout", "/parameter_events", "/refuel/start")
+#: Wait between the graph's readiness and the go [s]: time for every writer to match the
+#: recorder's readers it already sees in the graph (seen: the AMPC's first 9-15 commands lost
+#: on a loaded machine without it).
+START_SETTLE_S = 1.0
 #: The launcher's go to the sim of its run (refuel_sim_node.node's START_TOPIC).
 START_TOPIC = "/refuel/start"
 #: Topics only a refuel graph's sim and mode switch publish: a publisher of one of them before
@@ -757,6 +761,10 @@ class ProcessManager:
         ready, so that the recorder misses no message of the run)."""
         announce = getattr(self._probe, "announce_start", None)
         if self.run_id is not None and announce is not None:
+            # The graph picture says every reader exists; the writers may take a moment more
+            # to match them (a busy process handles discovery late), and a volatile writer
+            # sends nothing to a reader it has not matched yet.
+            self._stop_event.wait(START_SETTLE_S)
             announce(self.run_id)
             self.log(f"run {self.run_id}: go")
 
