@@ -10,6 +10,7 @@ Used for Monte Carlo campaigns and tuning, where process start-up would dominate
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,12 @@ from refuel_mission.mode_switch import ModeSwitch, StampedCommand
 from refuel_mission.plan import RENDEZVOUS_CONTROLLER, plan_mission
 
 FloatArray = npt.NDArray[np.float64]
+#: What the mode switch receives of the controllers' commands in a step (see run_mission):
+#: f(t_s, receiver, drogue, fresh commands by controller name) -> commands by controller name.
+CommandFeed = Callable[
+    [float, AircraftState | None, DrogueState | None, Mapping[str, StampedCommand]],
+    Mapping[str, StampedCommand],
+]
 
 
 
@@ -90,8 +97,14 @@ def run_mission(
     hose_scenario: ScenarioParams | None = None,
     receiver_plant: PlantFactory | None = None,
     aircraft: ReceiverParams = RECEIVER,
+    command_feed: CommandFeed | None = None,
 ) -> InProcessResult:
     """Fly one run: the docking phase alone, or (phase FULL) rendezvous then docking.
+
+    ``command_feed`` (fault injection only) stands between the controllers and the mode switch:
+    called every step with the step's time [s], the receiver and drogue as the switch sees them
+    and the controllers' fresh commands, it returns the commands the switch receives (a lost
+    stream: the last one it got, with its old stamp). None: the switch gets them as they are.
 
     ``aircraft`` (diagnostics) is the receiver the plant flies, another than the shipped one for
     a sensitivity study (for example a faster engine); the controllers are built by the caller,
@@ -167,6 +180,8 @@ def run_mission(
             for name, guard in guards.items():
                 out = guard.step(receiver, seen)
                 commands[name] = StampedCommand(t_wire, out.command, out.status)
+            if command_feed is not None:
+                commands = dict(command_feed(t_wire, receiver, drogue, commands))
             # What mode_switch_node knows of a receiver state that did not survive the wire.
             unknown = np.full(3, math.nan)
             decision = switch.update(

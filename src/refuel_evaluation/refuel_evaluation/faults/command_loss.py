@@ -1,11 +1,10 @@
 """Suite 1: the docking controller's command stream stops inside the handover range.
 
-:func:`fly_with_command_loss` is the in-process docking loop of
-:func:`refuel_mission.inprocess.run_docking`, built from the same pieces in the same order, with
-one difference: from ``loss_t_s`` on the mode switch no longer receives the docking controller's
-command and keeps the last one it got, stamped with its old time (what mode_switch_node holds
-when the topic falls silent). Without a loss time it flies exactly ``run_docking``'s trajectory
-(``tests/test_faults.py`` checks it on a seed).
+:func:`fly_with_command_loss` flies the in-process runner
+(:func:`refuel_mission.inprocess.run_mission`) with a command feed that, from ``loss_t_s`` on,
+no longer passes the docking controller's command: the mode switch keeps the last one it got,
+stamped with its old time (what mode_switch_node holds when the topic falls silent). Without a
+loss time it flies exactly ``run_docking``'s trajectory (``tests/test_faults.py`` checks it).
 """
 
 from __future__ import annotations
@@ -13,25 +12,19 @@ from __future__ import annotations
 import math
 import random
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 from refuel_core.constants import HANDOVER_RANGE_M, STREAM_STALE_AFTER_S
-from refuel_core.controller_guard import ControllerGuard
-from refuel_core.frames import ned_to_tanker
-from refuel_core.records import Controller, Mode
+from refuel_core.records import AircraftState, Controller, DrogueState, Mode
 from refuel_core.scenario import MissionPhase, ScenarioParams
 from refuel_core.scenarios import load_scenario
-from refuel_core.sensing import RelativeNavigation
-from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
-from refuel_drogue_node.drogue_sim import build_hose_drogue
-from refuel_mission.inprocess import wire_aircraft, wire_drogue, wire_drogue_or_none
-from refuel_mission.mode_switch import BreakawayReason, ModeSwitch, StampedCommand
-from refuel_mission.plan import RENDEZVOUS_CONTROLLER, plan_mission
+from refuel_core.trace import RunTrace
+from refuel_mission.inprocess import run_mission
+from refuel_mission.mode_switch import BreakawayReason, StampedCommand
 from refuel_mission.registry import make_controller
-from refuel_msgs_py import from_time_msg, to_time_msg
-from refuel_sim_node.receiver_sim import ReceiverSimulation
 
 from refuel_evaluation.faults.common import Profile, SuiteResult
 
@@ -70,111 +63,64 @@ class LossRun:
     range_at_loss_m: float
 
 
+class _CommandLoss:
+    """The feed of :func:`refuel_mission.inprocess.run_mission` that loses the docking
+    controller's stream: from the first step at or after ``loss_t_s`` with the probe within
+    ``loss_range_m`` of the drogue, the switch keeps the last command it got, old stamp and all.
+    Records the range at the loss and, per step, the age of the command the switch got."""
+
+    def __init__(self, name: str, loss_t_s: float | None, loss_range_m: float) -> None:
+        self.name = name
+        self.loss_t_s = loss_t_s
+        self.loss_range_m = loss_range_m
+        self.held: StampedCommand | None = None
+        self.previous: StampedCommand | None = None
+        self.range_at_loss_m = math.nan
+        #: (step time [s], age of the command the switch got [s]) of every step.
+        self.ages: list[tuple[float, float]] = []
+
+    def __call__(
+        self,
+        t_s: float,
+        receiver: AircraftState | None,
+        drogue: DrogueState | None,
+        commands: Mapping[str, StampedCommand],
+    ) -> Mapping[str, StampedCommand]:
+        fresh = commands[self.name]
+        range_m = (float(np.linalg.norm(receiver.probe_tip_ned_m - drogue.pos_ned_m))
+                   if receiver is not None and drogue is not None else math.inf)
+        if (self.held is None and self.loss_t_s is not None
+                and t_s >= self.loss_t_s - TIME_TOL_S and range_m <= self.loss_range_m):
+            self.held = self.previous if self.previous is not None else fresh
+            self.range_at_loss_m = range_m
+        latest = self.held if self.held is not None else fresh
+        self.previous = fresh
+        self.ages.append((t_s, t_s - latest.t_s))
+        return {**commands, self.name: latest}
+
+
 def fly_with_command_loss(
     scenario: ScenarioParams,
     controller: Controller,
     loss_t_s: float | None = None,
     loss_range_m: float = HANDOVER_RANGE_M,
 ) -> LossRun:
-    """Fly the docking phase of ``scenario`` with ``controller``; from the first step at or after
-    ``loss_t_s`` [s] (None: never) with the probe within ``loss_range_m`` [m] of the drogue on,
-    the mode switch receives no command of it any more."""
+    """Fly the docking phase of ``scenario`` with ``controller`` through the in-process runner;
+    from the first step at or after ``loss_t_s`` [s] (None: never) with the probe within
+    ``loss_range_m`` [m] of the drogue on, the mode switch receives no command of it any more."""
     if scenario.phase is MissionPhase.FULL:
-        raise ValueError("the command-loss loop flies the docking phase only")
-    plan = plan_mission(scenario, controller.name, RENDEZVOUS_CONTROLLER)
-    hose = build_hose_drogue(scenario, plan.hose)
-    guard = ControllerGuard(controller)
-    navigation = RelativeNavigation(scenario.sensing, scenario.control_period_s, scenario.seed)
-    with ReceiverSimulation(scenario, plan.plant) as sim:
-        drogue0 = wire_drogue(hose.state(), 0)
-        if drogue0 is None:
-            raise RuntimeError("initial drogue state is not finite")
-        state = sim.place(drogue0.pos_ned_m, drogue0.t_s)
-        switch = ModeSwitch(plan.switch)
-        switch.mode = plan.start_mode
-        track = scenario.tanker_track_rad
-        end_s = scenario.time_limit_s
-        t_list: list[float] = []
-        cmd_t: list[float] = []
-        pitch_list: list[float] = []
-        rel_list: list[FloatArray] = []
-        cmd_list: list[FloatArray] = []
-        event = None
-        breakaway_reason = ""
-        controller_commands = -1
-        held: StampedCommand | None = None
-        previous: StampedCommand | None = None
-        range_at_loss = math.nan
-        breakaway_t = math.nan
-        max_age = 0.0
-        while True:
-            k = sim.step_index
-            receiver = wire_aircraft(state, k)
-            t_wire = from_time_msg(to_time_msg(state.t_s))
-            tick = hose.tick(t_wire, receiver)
-            drogue = wire_drogue(tick.state, k)
-            if receiver is not None and drogue is not None:
-                t_list.append(receiver.t_s)
-                rel_list.append(ned_to_tanker(receiver.probe_tip_ned_m - drogue.pos_ned_m, track))
-                pitch_list.append(receiver.euler_rad[1])
-            if tick.capture is not None and event is None:
-                event = tick.capture
-            if state.t_s >= end_s:
-                break
-            seen = (drogue if navigation.is_truth
-                    else wire_drogue_or_none(navigation.measure(tick.state, k, receiver), k))
-            out = guard.step(receiver, seen)
-            fresh = StampedCommand(t_wire, out.command, out.status)
-            range_m = (float(np.linalg.norm(receiver.probe_tip_ned_m - drogue.pos_ned_m))
-                       if receiver is not None and drogue is not None else math.inf)
-            if (held is None and loss_t_s is not None and t_wire >= loss_t_s - TIME_TOL_S
-                    and range_m <= loss_range_m):
-                held = previous if previous is not None else fresh
-                range_at_loss = range_m
-            latest = held if held is not None else fresh
-            previous = fresh
-            unknown = np.full(3, math.nan)
-            decision = switch.update(
-                t_wire,
-                unknown if receiver is None else receiver.probe_tip_ned_m,
-                unknown if receiver is None else receiver.vel_ned_mps,
-                drogue,
-                track,
-                {controller.name: latest},
-            )
-            if decision.mode is Mode.BREAKAWAY and decision.changed:
-                breakaway_reason = decision.reason
-                breakaway_t = t_wire
-            if hose.engaged:
-                switch.notify_contact()
-            if decision.mode in (Mode.CONTACT, Mode.BREAKAWAY):
-                end_s = min(end_s, t_wire + plan.end_hold_s)
-            applied = decision.command if decision.command is not None else latest.command
-            if decision.active_controller == BREAKAWAY_SOURCE:
-                if controller_commands < 0:
-                    controller_commands = len(cmd_list)
-            else:
-                max_age = max(max_age, t_wire - latest.t_s)
-            cmd_t.append(t_wire)
-            cmd_list.append(applied.as_array()[:3])
-            state = sim.step(applied)
-        trace = RunTrace(
-            t_s=np.array(t_list),
-            rel_tanker_m=np.array(rel_list).reshape(-1, 3),
-            pitch_rad=np.array(pitch_list),
-            command_t_s=np.array(cmd_t),
-            surfaces_cmd_rad=np.array(cmd_list).reshape(-1, 3),
-            contact=bool(event is not None and event.captured),
-            crossed=event is not None,
-            miss_distance_m=event.miss_distance_m if event is not None else math.nan,
-            closure_speed_mps=event.closure_speed_tanker_x_mps if event is not None else math.nan,
-            breakaway=bool(breakaway_reason),
-            breakaway_reason=breakaway_reason,
-            crossing_t_s=event.t_s if event is not None else math.nan,
-            controller_commands=controller_commands,
-        )
-        return LossRun(trace, switch.mode, held.t_s if held is not None else math.nan,
-                       breakaway_t, max_age, range_at_loss)
+        raise ValueError("the command-loss suite flies the docking phase only")
+    loss = _CommandLoss(controller.name, loss_t_s, loss_range_m)
+    result = run_mission(scenario, controller, command_feed=loss)
+    trace = result.trace
+    breakaway_t = (float(trace.command_t_s[trace.controller_commands])
+                   if trace.breakaway and 0 <= trace.controller_commands < len(trace.command_t_s)
+                   else math.nan)
+    # The controller's commands flown: every step before the switch's own breakaway command.
+    flown = [age for t, age in loss.ages if not t >= breakaway_t - TIME_TOL_S]
+    return LossRun(trace, result.final_mode,
+                   loss.held.t_s if loss.held is not None else math.nan,
+                   breakaway_t, max(flown, default=0.0), loss.range_at_loss_m)
 
 
 def run_suite(profile: Profile, seed_base: int, trials: int | None = None) -> SuiteResult:
