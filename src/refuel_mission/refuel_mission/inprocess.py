@@ -10,7 +10,7 @@ Used for Monte Carlo campaigns and tuning, where process start-up would dominate
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +44,22 @@ CommandFeed = Callable[
     Mapping[str, StampedCommand],
 ]
 
+
+@dataclass(frozen=True)
+class ControllerInputs:
+    """One step's inputs as the controllers compute on them (see run_mission's
+    ``state_feed``): the step index, its time [s] (the receiver state's stamp), the receiver state
+    and the drogue as the controllers see it (None: it did not survive the wire)."""
+
+    step: int
+    t_s: float
+    receiver: AircraftState | None
+    drogue: DrogueState | None
+
+
+#: What the controllers compute on in a step (see run_mission): f(this step's inputs) -> the
+#: inputs delivered to them this step, in order (empty: none arrived).
+StateFeed = Callable[[ControllerInputs], Sequence[ControllerInputs]]
 
 
 def wire_aircraft(state: AircraftState, step: int) -> AircraftState | None:
@@ -98,6 +114,7 @@ def run_mission(
     receiver_plant: PlantFactory | None = None,
     aircraft: ReceiverParams = RECEIVER,
     command_feed: CommandFeed | None = None,
+    state_feed: StateFeed | None = None,
 ) -> InProcessResult:
     """Fly one run: the docking phase alone, or (phase FULL) rendezvous then docking.
 
@@ -105,6 +122,14 @@ def run_mission(
     called every step with the step's time [s], the receiver and drogue as the switch sees them
     and the controllers' fresh commands, it returns the commands the switch receives (a lost
     stream: the last one it got, with its old stamp). None: the switch gets them as they are.
+
+    ``state_feed`` (fault injection only) stands between the receiver and drogue streams and the
+    controllers (not the mode switch, which keeps the step's own states): called every step with
+    the step's inputs, it returns the inputs the controllers compute on this step, in order (a
+    lost or delayed state: fewer, older or later ones). Each controller then computes once per
+    returned input, its command stamped with that input's time; in a step with none, the switch
+    gets each controller's previous command with its old stamp. The first step's inputs must
+    reach every controller. None: the controllers compute on the step's own inputs.
 
     ``aircraft`` (diagnostics) is the receiver the plant flies, another than the shipped one for
     a sensitivity study (for example a faster engine); the controllers are built by the caller,
@@ -158,6 +183,8 @@ def run_mission(
         event = None
         breakaway_reason = ""
         controller_commands = -1
+        # Each controller's latest command (the one the switch holds between commands).
+        latest: dict[str, StampedCommand] = {}
         while True:
             k = sim.step_index
             receiver = wire_aircraft(state, k)
@@ -174,12 +201,16 @@ def run_mission(
                 event = tick.capture
             if state.t_s >= end_s:
                 break
-            commands = {}
             seen = (drogue if navigation.is_truth
                     else wire_drogue_or_none(navigation.measure(tick.state, k, receiver), k))
-            for name, guard in guards.items():
-                out = guard.step(receiver, seen)
-                commands[name] = StampedCommand(t_wire, out.command, out.status)
+            fresh = ControllerInputs(k, t_wire, receiver, seen)
+            for inputs in [fresh] if state_feed is None else state_feed(fresh):
+                for name, guard in guards.items():
+                    out = guard.step(inputs.receiver, inputs.drogue)
+                    latest[name] = StampedCommand(inputs.t_s, out.command, out.status)
+            if len(latest) < len(guards):
+                raise ValueError("the state feed must deliver the first step's inputs")
+            commands = dict(latest)
             if command_feed is not None:
                 commands = dict(command_feed(t_wire, receiver, drogue, commands))
             # What mode_switch_node knows of a receiver state that did not survive the wire.
