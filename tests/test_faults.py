@@ -72,11 +72,15 @@ def test_injected_failures_take_the_fallback() -> None:
     assert ctl.non_finite == 0 and ctl.limit_violations == 0
 
 
-def test_breakaway_criteria_and_the_missing_one() -> None:
+def test_breakaway_criteria_each_within_one_period_with_its_cause() -> None:
     result = breakaway_criteria.run_suite(Profile.QUICK, 0)
-    assert result.figures["missing_criteria"] == ["probe_past_drogue_plane"]
-    assert result.failures == [
-        "probe_past_drogue_plane: the mode switch has no such criterion (no breakaway)"]
+    assert result.passed, result.failures
+    cases = result.figures["cases"]
+    assert result.figures["missing_criteria"] == []
+    assert cases["probe_past_drogue_plane"]["reason"] == "probe_past_drogue_plane"
+    assert cases["strike_closure"]["reason"] == "closure_too_fast"
+    assert all(0.0 <= c["delay_ms"] <= result.figures["control_period_ms"] + 1e-6
+               for c in cases.values())
 
 
 def test_configuration_mutations_are_refused_by_name() -> None:
@@ -100,8 +104,9 @@ def test_cli_json_report() -> None:
     for name in NOT_IMPLEMENTED:
         assert report["suites"][name] == {"implemented": False, "passed": None,
                                           "reason": NOT_IMPLEMENTED[name]}
-    # The missing breakaway criterion fails its suite, so the command fails.
-    assert report["passed"] is False and proc.returncode == 1
+    # Suites that are not built do not count; those that ran passed, so the command passes.
+    assert report["suites"]["breakaway_criteria"]["passed"] is True
+    assert report["passed"] is True and proc.returncode == 0
 
 
 def test_unknown_suite_is_refused() -> None:

@@ -129,3 +129,69 @@ def test_non_finite_receiver_state_is_not_a_crash() -> None:
 def test_invalid_params_rejected() -> None:
     with pytest.raises(ValueError):
         ModeSwitchParams(rendezvous_controller="x", docking_controller="x")
+
+
+def drogue_with_axis(t_s: float, axis_ned: np.ndarray) -> DrogueState:
+    """A drogue whose last hose link points along ``axis_ned`` (aft), as the hose model's."""
+    link = axis_ned / np.linalg.norm(axis_ned)
+    points = np.array([DROGUE_POS - 2.0 * link, DROGUE_POS - link, DROGUE_POS])
+    return DrogueState(t_s=t_s, pos_ned_m=DROGUE_POS.copy(),
+                       vel_ned_mps=np.array([120.0, 0.0, 0.0]), hose_points_ned_m=points)
+
+
+@pytest.mark.parametrize(
+    ("behind_plane_m", "closure_mps", "breaks_away"),
+    [
+        (0.4, 1.7, True),  # inside the capture guard, faster than the capture window: a strike
+        (0.4, 1.4, False),  # inside the window: may latch
+        (0.8, 1.7, False),  # beyond capture_guard_range_m, below max_closure_mps
+        (0.8, 3.5, True),  # the coarse limit of the guard range
+    ],
+)
+def test_strike_guard_judges_the_capture_window(
+    behind_plane_m: float, closure_mps: float, breaks_away: bool
+) -> None:
+    params = ModeSwitchParams()
+    assert params.capture_guard_range_m == pytest.approx(0.5)
+    ms = ModeSwitch(params)
+    step(ms, 0.0, probe_behind(9.0))
+    d = step(ms, 0.02, probe_behind(behind_plane_m), closure_mps=closure_mps)
+    assert (d.mode is Mode.BREAKAWAY) is breaks_away
+    if breaks_away:
+        assert d.reason == "closure_too_fast"
+
+
+def test_probe_past_plane_without_capture_breaks_away() -> None:
+    ms = ModeSwitch(ModeSwitchParams())
+    step(ms, 0.0, probe_behind(9.0))
+    # Just past the plane (the step of a crossing): CONTACT would come after this decision.
+    d = step(ms, 0.02, probe_behind(-0.05))
+    assert d.mode is Mode.DOCKING
+    d = step(ms, 0.04, probe_behind(-0.15, lateral_m=0.6))
+    assert d.mode is Mode.BREAKAWAY and d.reason == "probe_past_drogue_plane"
+
+
+def test_latched_probe_past_plane_stays_in_contact() -> None:
+    ms = ModeSwitch(ModeSwitchParams())
+    step(ms, 0.0, probe_behind(9.0))
+    step(ms, 0.02, probe_behind(-0.02))
+    ms.notify_contact()
+    d = step(ms, 0.04, probe_behind(-0.5))
+    assert d.mode is Mode.CONTACT
+
+
+def test_capture_plane_follows_the_drogue_axis() -> None:
+    """The plane is the hose's last link's normal plane, not the tanker's: with the drogue axis
+    tilted 60 deg down, a probe 0.3 m ahead of the drogue along the tanker's X but 1.0 m below
+    it is still behind the plane (s = -0.3 cos60 + 1.0 sin60 > 0)."""
+    axis = np.array([-math.cos(math.radians(60.0)), 0.0, math.sin(math.radians(60.0))])
+    probe = DROGUE_POS + np.array([0.3, 0.0, 1.0])
+    ms = ModeSwitch(ModeSwitchParams())
+    ms.mode = Mode.DOCKING
+    vel = np.array([120.0, 0.0, 0.0])
+    d = ms.update(0.0, probe, vel, drogue_with_axis(0.0, axis), 0.0, commands(0.0))
+    assert d.mode is Mode.DOCKING
+    # The same probe with a level drogue axis is 0.3 m past the plane.
+    level = drogue_with_axis(0.02, np.array([-1.0, 0.0, 0.0]))
+    d = ms.update(0.02, probe, vel, level, 0.0, commands(0.02))
+    assert d.mode is Mode.BREAKAWAY and d.reason == "probe_past_drogue_plane"

@@ -4,6 +4,7 @@ summary whose success interval is the Wilson interval."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 from refuel_core.scenarios import load_scenario
@@ -38,3 +39,17 @@ def test_wilson_interval_against_hand_values() -> None:
     lo, hi = wilson_interval(0, 10)
     assert lo == 0.0 and hi == pytest.approx(0.2775, abs=5e-4)
     assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_summary_counts_breakaway_causes_and_strikes() -> None:
+    scenario = load_scenario("default", SHORT)
+    base = run_campaign(scenario, "pid", [0], workers=1, progress=False)[0]
+    broke = replace(base, metrics=replace(base.metrics, breakaway=True,
+                                          breakaway_reason="probe_past_drogue_plane"))
+    struck = replace(base, crossing_outcome="closure_too_fast")
+    fine = replace(base, crossing_outcome="captured")
+    summary = summarise([broke, broke, struck, fine])
+    assert summary.breakaways == 2
+    assert summary.as_json()["breakaway_causes"] == {"probe_past_drogue_plane": 2}
+    assert summary.unsafe_contacts == 1 and summary.as_json()["unsafe_contacts"] == 1
+    assert struck.unsafe_contact and not fine.unsafe_contact

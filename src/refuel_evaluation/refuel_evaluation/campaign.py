@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, fields, replace
@@ -27,6 +28,7 @@ from refuel_core.constants import CAPTURE_RADIUS_M, CLOSURE_SPEED_MAX_MPS, CLOSU
 from refuel_core.scenario import MissionPhase, ScenarioParams
 from refuel_core.statistics import wilson_interval
 from refuel_core.threads import limit_math_threads
+from refuel_drogue_node.capture import CaptureOutcome
 from refuel_mission.inprocess import run_mission
 from refuel_mission.registry import AMPC_NAME, RENDEZVOUS_NAME, make_controller
 
@@ -103,6 +105,15 @@ class RunResult:
     #: Closure speed of the first crossing along the capture plane's normal, what success is
     #: judged on [m/s] (NaN: no crossing, or not recorded).
     closure_normal_mps: float = math.nan
+    #: Outcome of the first crossing (:class:`refuel_drogue_node.capture.CaptureOutcome` value;
+    #: "" when the probe never crossed within the report radius).
+    crossing_outcome: str = ""
+
+    @property
+    def unsafe_contact(self) -> bool:
+        """True when the probe struck the drogue: it crossed the capture plane within the report
+        radius faster than the capture window (what the mode switch's strike guard prevents)."""
+        return self.crossing_outcome == CaptureOutcome.CLOSURE_TOO_FAST.value
 
 
 def run_one(scenario: ScenarioParams, controller_name: str, seed: int) -> RunResult:
@@ -126,7 +137,9 @@ def run_one(scenario: ScenarioParams, controller_name: str, seed: int) -> RunRes
     result = run_mission(seeded, make_controller(docking_name, seeded), rendezvous)
     crossing = result.first_crossing
     closure_normal = crossing.closure_speed_mps if crossing is not None else math.nan
-    return RunResult(seed, controller_name, compute_metrics(result.trace), closure_normal)
+    outcome = crossing.outcome.value if crossing is not None else ""
+    return RunResult(seed, controller_name, compute_metrics(result.trace), closure_normal,
+                     outcome)
 
 
 def _run_star(args: tuple[ScenarioParams, str, int]) -> RunResult:
@@ -212,6 +225,10 @@ class CampaignSummary:
     scenario: str = ""
     phase: str = ""
     seeds: tuple[int, ...] = ()
+    #: Breakaways by cause (:class:`refuel_mission.mode_switch.BreakawayReason` values).
+    breakaway_causes: tuple[tuple[str, int], ...] = ()
+    #: Runs whose probe struck the drogue (crossed faster than the capture window).
+    unsafe_contacts: int = 0
 
     def as_json(self) -> dict[str, Any]:
         """The summary under the names of a run's summary object
@@ -231,6 +248,8 @@ class CampaignSummary:
                 "success_rate_paper_rule": self.success_rate_paper_rule,
                 "success_ci95_paper_rule": list(self.success_ci95_paper_rule),
                 "breakaways": self.breakaways,
+                "breakaway_causes": dict(self.breakaway_causes),
+                "unsafe_contacts": self.unsafe_contacts,
                 "miss_distance_m": self.miss_mean_m,
                 "closure_normal_mps": self.closure_normal_mean_mps,
                 "closure_tanker_x_mps": self.closure_mean_mps,
@@ -292,6 +311,9 @@ def summarise(
         scenario=scenario.name if scenario is not None else "",
         phase=scenario.phase.value if scenario is not None else "",
         seeds=tuple(r.seed for r in results),
+        breakaway_causes=tuple(sorted(Counter(m.breakaway_reason for m in ms
+                                              if m.breakaway).items())),
+        unsafe_contacts=sum(r.unsafe_contact for r in results),
     )
 
 
@@ -308,6 +330,8 @@ TABLE_COLUMNS = (
     ("J_u [rad^2 s]", "energy_rad2s", "{:.4f}"),
     ("saturation", "saturation_rate", "{:.1%}"),
     ("time to dock [s]", "time_to_dock_s", "{:.1f}"),
+    ("breakaways", "breakaways", "{}"),
+    ("strikes", "unsafe_contacts", "{}"),
 )
 
 

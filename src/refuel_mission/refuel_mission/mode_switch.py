@@ -7,8 +7,12 @@ An explicit state machine::
         +--(range > handover + hysteresis)-+
     any mode --(limit broken)--> BREAKAWAY (terminal for the run)
 
-Breakaway triggers (each a named :class:`BreakawayReason`): closure too fast near the drogue,
-lateral/vertical error too large near the drogue, a controller's or the drogue's stream stale,
+Breakaway triggers (each a named :class:`BreakawayReason`): closure too fast near the drogue
+(above ``max_closure_mps`` inside the guard range, and above the capture window's upper end
+inside ``capture_guard_range_m`` of the capture plane: such a probe would strike the drogue
+instead of latching), lateral/vertical error too large near the drogue, the probe tip past the
+capture plane by ``past_plane_margin_m`` without a capture (a miss: nothing can latch any more
+and the probe is now beside the hose), a controller's or the drogue's stream stale,
 a non-finite or implausible command (:func:`refuel_core.rejections.command_problem`), a
 controller reporting a failed status repeatedly, the docking approach drifting beyond
 ``max_docking_range_m``, or the mission time limit.
@@ -31,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 from refuel_core.constants import (
+    CLOSURE_SPEED_MAX_MPS,
     HANDOVER_RANGE_M,
     MODE_SWITCH_HYSTERESIS_M,
     STREAM_STALE_AFTER_S,
@@ -56,6 +61,7 @@ class BreakawayReason(enum.Enum):
     CONTROLLER_FAILED = "controller_failed"
     TIME_LIMIT = "time_limit"
     OUT_OF_RANGE = "out_of_range"
+    PROBE_PAST_DROGUE = "probe_past_drogue_plane"
 
 
 @dataclass(frozen=True)
@@ -79,6 +85,23 @@ class ModeSwitchParams:
     )
     max_radial_error_m: float = param(
         2.0, "lateral/vertical miss that triggers breakaway inside the guard range [m]", low=0.1
+    )
+    capture_guard_range_m: float = param(
+        0.5,
+        "distance behind the capture plane inside which the closure must be in the capture "
+        "window [m]",
+        low=0.0,
+    )
+    capture_closure_max_mps: float = param(
+        CLOSURE_SPEED_MAX_MPS,
+        "closure along the drogue axis that triggers breakaway inside capture_guard_range_m "
+        "(the capture window's upper end: faster is a strike, not a capture) [m/s]",
+        low=0.1,
+    )
+    past_plane_margin_m: float = param(
+        0.1,
+        "distance ahead of the capture plane at which an uncaptured probe breaks away [m]",
+        low=0.0,
     )
     stale_after_s: float = param(
         STREAM_STALE_AFTER_S, "age after which a command or drogue stream is stale [s]", low=0.0
@@ -132,6 +155,19 @@ class ModeDecision:
     changed: bool
 
 
+def drogue_axis_ned(drogue: DrogueState, tanker_track_rad: float) -> FloatArray:
+    """Unit drogue axis (3,) in NED, pointing aft: the last hose link's direction into the
+    drogue, as the capture plane's normal (``refuel_drogue_node.capture``); with fewer than two
+    finite hose points, or a degenerate link, the tanker's aft direction."""
+    points = drogue.hose_points_ned_m
+    if points.shape[0] >= 2:
+        link = np.asarray(points[-1] - points[-2], dtype=float)
+        norm = float(np.linalg.norm(link))
+        if norm > 0.0 and math.isfinite(norm):
+            return link / norm
+    return np.array([-math.cos(tanker_track_rad), -math.sin(tanker_track_rad), 0.0])
+
+
 class ModeSwitch:
     """The state machine. Call :meth:`update` once per control period."""
 
@@ -183,13 +219,22 @@ class ModeSwitch:
             rel = np.full(3, math.nan)
             rng = math.inf
             closure_mps = math.nan
+            plane_m = plane_closure_mps = math.nan
         else:
             rel = ned_to_tanker(probe - drogue.pos_ned_m, tanker_track_rad)
             rng = float(np.linalg.norm(rel))
             # Closure: receiver velocity relative to the drogue along the tanker's X axis.
             closure_mps = float(ned_to_tanker(vel - drogue.vel_ned_mps, tanker_track_rad)[0])
+            # The capture plane as the drogue node's capture detector takes it (signed distance
+            # along the drogue axis, positive behind the drogue; its rate, positive closing).
+            axis = drogue_axis_ned(drogue, tanker_track_rad)
+            plane_m = float((probe - drogue.pos_ned_m) @ axis)
+            plane_closure_mps = -float((vel - drogue.vel_ned_mps) @ axis)
         if self.mode is not Mode.BREAKAWAY:
-            self._transition(t_s, age_now_s, rel, rng, closure_mps, drogue, commands)
+            self._transition(
+                t_s, age_now_s, rel, rng, closure_mps, (plane_m, plane_closure_mps), drogue,
+                commands,
+            )
         command, active = self._select(t_s, commands)
         return ModeDecision(
             mode=self.mode,
@@ -212,6 +257,7 @@ class ModeSwitch:
         rel: FloatArray,
         rng: float,
         closure_mps: float,
+        plane: tuple[float, float],
         drogue: DrogueState | None,
         commands: Mapping[str, StampedCommand],
     ) -> None:
@@ -242,6 +288,18 @@ class ModeSwitch:
                 if radial_m > p.max_radial_error_m:
                     self._breakaway(BreakawayReason.LATERAL_ERROR)
                     return
+            plane_m, plane_closure_mps = plane
+            if (
+                0.0 < plane_m <= p.capture_guard_range_m
+                and plane_closure_mps > p.capture_closure_max_mps
+            ):
+                self._breakaway(BreakawayReason.CLOSURE_TOO_FAST)
+                return
+            if plane_m < -p.past_plane_margin_m:
+                # CONTACT comes from the drogue state after this decision; a probe that latched
+                # is in CONTACT long before it is this far past the plane.
+                self._breakaway(BreakawayReason.PROBE_PAST_DROGUE)
+                return
         active = self._active_name()
         latest = commands.get(active)
         if latest is None:

@@ -86,6 +86,7 @@ class MissionPlan:
             ("switch.docking_controller", s.docking_controller),
             ("switch.hysteresis_m", s.hysteresis_m),
             ("switch.time_limit_s", s.time_limit_s),
+            ("switch.capture_closure_max_mps", s.capture_closure_max_mps),
         )
 
     def sim_parameters(
@@ -125,14 +126,6 @@ def plan_mission(
     (a registry name, or the ``name`` of a plug-in controller)."""
     docking = scenario.docking_controller if docking_controller is None else docking_controller
     full = scenario.phase is MissionPhase.FULL
-    defaults = ModeSwitchParams()
-    switch = replace(
-        defaults,
-        rendezvous_controller=rendezvous_controller,
-        docking_controller=docking,
-        time_limit_s=scenario.time_limit_s,
-        hysteresis_m=defaults.hysteresis_m if full else DOCKING_ONLY_HYSTERESIS_M,
-    )
     sim = load_params(
         SimNodeParams,
         SIM_NODE,
@@ -144,6 +137,16 @@ def plan_mission(
         DROGUE_NODE,
         params_file=node_config_file("refuel_drogue_node", DROGUE_NODE),
         overrides=[f"scenario_file:={_PLAN_SCENARIO_FILE}"],
+    )
+    defaults = ModeSwitchParams()
+    switch = replace(
+        defaults,
+        rendezvous_controller=rendezvous_controller,
+        docking_controller=docking,
+        time_limit_s=scenario.time_limit_s,
+        hysteresis_m=defaults.hysteresis_m if full else DOCKING_ONLY_HYSTERESIS_M,
+        # The strike guard judges the same closure window as the drogue's capture.
+        capture_closure_max_mps=drogue.hose.capture.closure_max_mps,
     )
     return MissionPlan(
         scenario=scenario,

@@ -2,9 +2,10 @@
 
 Every case flies a straight synthetic approach in DOCKING at the control period and breaks one
 limit at a known time: the switch must break away at the first update at or after the violation
-(within one control period) and name the matching :class:`BreakawayReason`. The issue's
-"probe past the drogue plane without capture" is probed too: the switch has no such criterion,
-so the case reports it missing.
+(within one control period) and name the matching :class:`BreakawayReason`, among them the
+issue's "probe past the drogue plane without capture" and the strike guard (closure above the
+capture window just behind the plane). A case whose ``expected`` is None would report a
+criterion the switch lacks.
 """
 
 from __future__ import annotations
@@ -107,8 +108,13 @@ def cases(params: ModeSwitchParams) -> list[Case]:
              lambda t, v: _nominal(t, params, along=params.max_docking_range_m + 1.0 if v
                                    else START_BEHIND_M)),
         # Probe 0.5 m past the drogue plane, on the axis, no capture reported.
-        Case("probe_past_drogue_plane", None,
+        Case("probe_past_drogue_plane", BreakawayReason.PROBE_PAST_DROGUE,
              lambda t, v: _nominal(t, params, along=-0.5 if v else START_BEHIND_M)),
+        # Inside the capture guard range, closing faster than the capture window (a strike).
+        Case("strike_closure", BreakawayReason.CLOSURE_TOO_FAST,
+             lambda t, v: _nominal(t, params, along=0.5 * params.capture_guard_range_m,
+                                   closure=params.capture_closure_max_mps + 0.2 if v
+                                   else CLOSURE_MPS)),
     ]
 
 
