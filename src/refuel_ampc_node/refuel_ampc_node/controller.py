@@ -65,6 +65,7 @@ from refuel_ampc_node.reference import (
     ArDroguePredictor,
     ClosurePlanner,
     DroguePredictor,
+    HoldDroguePredictor,
     IncrementArDroguePredictor,
     WaveOff,
 )
@@ -127,6 +128,42 @@ class AmpcDiagnostics:
     wave_offs: int = 0
 
 
+#: Any of the drogue predictors (same interface: reset, observe, predict).
+AnyDroguePredictor = (DroguePredictor | ArDroguePredictor | IncrementArDroguePredictor
+                      | WindArxDroguePredictor | HoldDroguePredictor)
+
+
+def make_drogue_predictor(p: AmpcParams) -> AnyDroguePredictor:
+    """The drogue predictor ``p.drogue_predictor`` with its parameters (one MPC step ``dt_s``,
+    ``np_steps`` ahead); the AMPC and the baselines' drogue estimate
+    (:mod:`refuel_ampc_node.drogue_estimate`) both build it here.
+
+    Raises:
+        ParameterError: the wind-ARX coefficient file does not fit (``drogue_wind_arx_file``).
+    """
+    velocity_predictor = DroguePredictor(p.drogue_filter_tau_s, p.drogue_decay_s, p.dt_s)
+    coeffs = np.array([p.drogue_increment_ar_x, p.drogue_increment_ar_y,
+                       p.drogue_increment_ar_z])
+    if p.drogue_predictor == "increment_ar":
+        return IncrementArDroguePredictor(
+            coeffs, p.dt_s, p.np_steps, p.drogue_max_excursion_m, velocity_predictor)
+    if p.drogue_predictor == "wind_arx":
+        path = Path(p.drogue_wind_arx_file) if p.drogue_wind_arx_file else WIND_ARX_FILE
+        try:
+            return WindArxDroguePredictor(
+                WindArxModel.load(path), p.dt_s, p.np_steps, p.drogue_max_excursion_m,
+                IncrementArDroguePredictor(coeffs, p.dt_s, p.np_steps,
+                                           p.drogue_max_excursion_m, velocity_predictor))
+        except ValueError as exc:
+            raise ParameterError("drogue_wind_arx_file", str(exc)) from exc
+    if p.drogue_predictor == "ar":
+        return ArDroguePredictor(p.drogue_ar_order, p.drogue_ar_forgetting, p.dt_s,
+                                 p.drogue_max_excursion_m, velocity_predictor)
+    if p.drogue_predictor == "hold":
+        return HoldDroguePredictor()
+    return velocity_predictor
+
+
 def _limits(aircraft: ReceiverParams, params: AmpcParams) -> tuple[FloatArray, FloatArray,
                                                                    FloatArray]:
     """Absolute (u_min, u_max, du_max) (4,) of [elevator, aileron, rudder, throttle]."""
@@ -178,29 +215,7 @@ class AmpcController:
         if p.terminal_cost and not self.optimiser.design_terminal_weight(trim_model):
             raise ValueError("the terminal weight cannot be designed on the trim model")
         self.observer = IncrementalDisturbanceObserver(N_ERROR_STATES, p.observer_lambda)
-        velocity_predictor = DroguePredictor(p.drogue_filter_tau_s, p.drogue_decay_s, p.dt_s)
-        self.predictor: (DroguePredictor | ArDroguePredictor | IncrementArDroguePredictor
-                         | WindArxDroguePredictor)
-        coeffs = np.array([p.drogue_increment_ar_x, p.drogue_increment_ar_y,
-                           p.drogue_increment_ar_z])
-        if p.drogue_predictor == "increment_ar":
-            self.predictor = IncrementArDroguePredictor(
-                coeffs, p.dt_s, p.np_steps, p.drogue_max_excursion_m, velocity_predictor)
-        elif p.drogue_predictor == "wind_arx":
-            path = Path(p.drogue_wind_arx_file) if p.drogue_wind_arx_file else WIND_ARX_FILE
-            try:
-                self.predictor = WindArxDroguePredictor(
-                    WindArxModel.load(path), p.dt_s, p.np_steps, p.drogue_max_excursion_m,
-                    IncrementArDroguePredictor(coeffs, p.dt_s, p.np_steps,
-                                               p.drogue_max_excursion_m, velocity_predictor))
-            except ValueError as exc:
-                raise ParameterError("drogue_wind_arx_file", str(exc)) from exc
-        elif p.drogue_predictor == "ar":
-            self.predictor = ArDroguePredictor(p.drogue_ar_order, p.drogue_ar_forgetting,
-                                               p.dt_s, p.drogue_max_excursion_m,
-                                               velocity_predictor)
-        else:
-            self.predictor = velocity_predictor
+        self.predictor = make_drogue_predictor(p)
         self._horizon_s: FloatArray = p.dt_s * np.arange(1, p.np_steps + 1, dtype=float)
         bank_state = int(IDX_EULER.start or 0)
         #: Output columns of the bank and the lateral body velocity (None without a weight).
@@ -525,7 +540,7 @@ class AmpcController:
         with np.errstate(over="ignore", invalid="ignore"):
             lin, horizon = self._linearise(x_plant, x_err, u_prev_abs, wind, t)
         lin_s = time.perf_counter() - start
-        if self._x_prev is not None:
+        if self._x_prev is not None and p.observer_enabled:
             # Paper §4.1 with A_k, B_k; the ramp term B_delta du(k-1) and any known w belong to
             # the model's one-step prediction.
             known = lin.b_delta @ du_last + lin.w

@@ -65,6 +65,9 @@ class AmpcParams:
                           low=1, high=50)
     observer_lambda: float = param(0.9, "incremental observer pole lambda (paper §4.1)",
                                    low=0.0, high=0.999)
+    observer_enabled: bool = param(
+        True, "estimate and compensate the disturbance with the incremental observer (paper "
+        "§4.1); false: d_hat stays 0 (the ablation without the observer)")
     q_position: tuple[float, ...] = param(
         [4.0, 4.0, 4.0], "Q on probe-tip position error X, Y, Z [1/m^2]", low=0.0)
     q_velocity: tuple[float, ...] = param(
@@ -141,9 +144,10 @@ class AmpcParams:
     drogue_predictor: str = param(
         "increment_ar", "drogue predictor: increment_ar (fixed, identified offline), wind_arx "
         "(direct multi-step ARX on the drogue and the receiver's measured wind, "
-        "refuel_ampc_node.wind_predictor), ar (online AR-RLS) or velocity "
-        "(refuel_ampc_node.reference)",
-        choices=["increment_ar", "wind_arx", "ar", "velocity"])
+        "refuel_ampc_node.wind_predictor), ar (online AR-RLS), velocity "
+        "(refuel_ampc_node.reference) or hold (no prediction: the drogue stays where it is "
+        "seen over the whole horizon, the paper's y_ref with no drogue model)",
+        choices=["increment_ar", "wind_arx", "ar", "velocity", "hold"])
     drogue_wind_arx_file: str = param(
         "", "wind_arx coefficients (.npz in refuel_ampc_node.wind_predictor's format, as "
         "experiments.ampc.identify_wind_arx writes it); empty: the packaged ones (paper "

@@ -19,6 +19,8 @@ Drogue predictors (stated, DESIGN §4 "from a stated drogue predictor"):
 
   ``decay_s`` -> infinity is constant-velocity extrapolation; a finite value bounds the
   extrapolation of an oscillating drogue to v_f * decay_s.
+* :class:`HoldDroguePredictor` (``hold``): no prediction, the drogue held where it is seen
+  (the ablation without a predictor; the paper states no drogue model).
 * :class:`ArDroguePredictor` (``ar``): per tanker axis, an autoregressive model
   d(k) = sum_{j=1..p} a_j d(k-j) + c of the drogue position sampled once per MPC cycle, fitted
   online by recursive least squares with exponential forgetting (Ljung, *System
@@ -267,6 +269,25 @@ class DroguePredictor:
             return pos_rel_m + v * s, np.broadcast_to(v, (s.shape[0], 3)).copy()
         decay = np.exp(-s / self.decay_s)
         return pos_rel_m + v * self.decay_s * (1.0 - decay), v * decay
+
+
+class HoldDroguePredictor:
+    """No prediction (``hold``): over the whole horizon the drogue stays where it is seen now,
+    at rest relative to the nominal station (the ablation without a drogue predictor)."""
+
+    def reset(self, vel_rel_m: FloatArray) -> None:
+        """Nothing to forget."""
+
+    def observe(self, pos_rel_m: FloatArray, vel_rel_mps: FloatArray) -> None:
+        """Nothing to learn."""
+
+    def predict(
+        self, pos_rel_m: FloatArray, horizon_s: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """Positions (H, 3) all equal to ``pos_rel_m`` (3,) [m] and zero velocities (H, 3)."""
+        h = len(np.asarray(horizon_s))
+        pos = np.tile(np.asarray(pos_rel_m, dtype=float), (h, 1))
+        return pos, np.zeros((h, 3))
 
 
 #: Initial RLS covariance scale: a weak prior (large compared with the squared regressors, which

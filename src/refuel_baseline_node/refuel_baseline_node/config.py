@@ -8,6 +8,8 @@ YAML layout (``config/baseline_node.yaml``)::
         pid: {...}                 # PidParams
         fuzzy_pid: {pid: {...}, fuzzy: {...}}
         ndi: {...}                 # NdiParams
+        drogue_estimate: raw       # raw | filtered_predicted (the AMPC's drogue estimate)
+        drogue_lead_s: 0.5         # how far ahead the predicted drogue is tracked
 
 The tuning study (``python -m experiments.baselines.tuning``) writes a file of the same layout.
 """
@@ -20,15 +22,27 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from refuel_core.params import load_params, param
+from refuel_core.params import ParameterError, load_params, param
 from refuel_core.records import Controller
 
+from refuel_baseline_node.drogue_estimate import (
+    DrogueEstimate,
+    DrogueEstimator,
+    EstimatedDrogueController,
+)
 from refuel_baseline_node.fuzzy_pid import FuzzyPidController, FuzzyPidParams
 from refuel_baseline_node.ndi import NdiController, NdiParams
 from refuel_baseline_node.pid import PidController, PidParams
 
 #: The node's name, and the YAML section it reads.
 NODE_NAME = "baseline_node"
+#: Default look-ahead of the predicted drogue a baseline tracks [s]: half a second, about the
+#: phase lag of the baselines' outer position loops at the hose's 0.3-0.5 Hz whipping
+#: (position bandwidths 0.4-0.9 rad/s, config/baseline_node.yaml). Not tuned: the report says
+#: so (refuel_evaluation.paper).
+DEFAULT_DROGUE_LEAD_S = 0.5
+#: Longest look-ahead [s]: the AMPC's horizon (20 steps of 0.1 s, paper Table 1).
+MAX_DROGUE_LEAD_S = 2.0
 
 
 class BaselineKind(enum.Enum):
@@ -47,16 +61,43 @@ class BaselineNodeParams:
     pid: PidParams = param(PidParams(), "conventional cascaded PID")
     fuzzy_pid: FuzzyPidParams = param(FuzzyPidParams(), "fuzzy gain-scheduled PID")
     ndi: NdiParams = param(NdiParams(), "nonlinear dynamic inversion")
+    drogue_estimate: DrogueEstimate = param(
+        DrogueEstimate.RAW, "the drogue the baseline tracks: raw (as measured, the paper's "
+        "baselines) or filtered_predicted (the AMPC's drogue filter and predictor, "
+        "drogue_lead_s ahead; refuel_baseline_node.drogue_estimate)")
+    drogue_lead_s: float = param(
+        DEFAULT_DROGUE_LEAD_S, "look-ahead of the predicted drogue under filtered_predicted [s]",
+        low=0.0, high=MAX_DROGUE_LEAD_S)
 
 
-def build_controller(params: BaselineNodeParams, kind: BaselineKind | None = None) -> Controller:
-    """The baseline ``kind`` (default: ``params.controller``) with its parameters."""
+def build_controller(params: BaselineNodeParams, kind: BaselineKind | None = None,
+                     estimator: DrogueEstimator | None = None) -> Controller:
+    """The baseline ``kind`` (default: ``params.controller``) with its parameters, flying on
+    ``estimator``'s drogue when ``params.drogue_estimate`` is ``filtered_predicted``.
+
+    Raises:
+        ParameterError: ``drogue_estimate`` is ``filtered_predicted`` and no ``estimator`` is
+            given (it is the AMPC's, which refuel_mission.registry supplies), or ``raw`` with
+            an ``estimator`` (it would be ignored).
+    """
     chosen = params.controller if kind is None else kind
+    inner: Controller
     if chosen is BaselineKind.PID:
-        return PidController(params.pid)
-    if chosen is BaselineKind.FUZZY_PID:
-        return FuzzyPidController(params.fuzzy_pid)
-    return NdiController(params.ndi)
+        inner = PidController(params.pid)
+    elif chosen is BaselineKind.FUZZY_PID:
+        inner = FuzzyPidController(params.fuzzy_pid)
+    else:
+        inner = NdiController(params.ndi)
+    if params.drogue_estimate is DrogueEstimate.RAW:
+        if estimator is not None:
+            raise ParameterError("drogue_estimate", "is raw: a drogue estimator would be unused")
+        return inner
+    if estimator is None:
+        raise ParameterError(
+            "drogue_estimate", "filtered_predicted needs the AMPC's drogue estimate: build the "
+            "baseline through refuel_mission.registry (make_controller, or the mission's "
+            "controller_node), not baseline_node alone")
+    return EstimatedDrogueController(inner, estimator)
 
 
 def default_params_file() -> Path:

@@ -27,11 +27,13 @@ from refuel_mission.plan import (
 from refuel_mission.registry import (
     AMPC_NAME,
     BASELINE_NAMES,
+    DROGUE_ESTIMATE_PARAMETER,
     RENDEZVOUS_NAME,
     ControllerError,
     docking_source,
     node_parameters,
     resolve_factory,
+    variant_of,
 )
 
 from refuel_bringup.orchestration.launch_file import LaunchDescription, LaunchError, NodeSpec
@@ -56,11 +58,19 @@ def drogue_remaps(scenario: ScenarioParams) -> tuple[tuple[str, str], ...]:
 
 
 def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
-    """The node that flies the docking phase: the built-ins their own nodes (baseline_node,
-    ampc_node), any other registry name or ``package.module:callable`` the generic
+    """The node that flies the docking phase: the built-ins and their variants their own nodes
+    (baseline_node, ampc_node; a variant with its parameters), a baseline on the AMPC's drogue
+    estimate and any other registry name or ``package.module:callable`` the generic
     :mod:`refuel_mission.controller_node` (checked here to import, not built)."""
     name = scenario.docking_controller
-    if name in BASELINE_NAMES:
+    variant = variant_of(name)
+    base = variant.base if variant is not None else name
+    fair = variant is not None and any(
+        key == DROGUE_ESTIMATE_PARAMETER and value != "raw" for key, value in variant.parameters
+    )
+    # A variant flies in its base's node with its parameters; a baseline on the AMPC's drogue
+    # estimate needs the registry (the estimate is the AMPC package's), so the generic node.
+    if base in BASELINE_NAMES and not fair:
         return NodeSpec(
             name="baseline_node",
             module="refuel_baseline_node.node",
@@ -69,7 +79,7 @@ def controller_node(scenario: ScenarioParams, scenario_file: Path) -> NodeSpec:
             remaps=drogue_remaps(scenario),
             required=True,
         )
-    if name == AMPC_NAME:
+    if base == AMPC_NAME:
         return NodeSpec(
             name="ampc_node",
             module="refuel_ampc_node.node",

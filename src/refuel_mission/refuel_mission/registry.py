@@ -8,7 +8,14 @@
 - the name of an entry point in the group ``refuel.controllers`` (:data:`ENTRY_POINT_GROUP`) of
   an installed distribution: the entry point loads a callable ``f(scenario) -> Controller``;
 - ``package.module:callable`` (:data:`SPEC_SEPARATOR`): the callable is imported and called the
-  same way, with no installation step.
+  same way, with no installation step;
+- a built-in *variant* (:data:`VARIANTS`): a built-in with some of its node parameters
+  overridden (the AMPC ablations ``ampc_no_observer``, ``ampc_no_predictor``,
+  ``ampc_no_wave_off``, ``ampc_no_ltv``, ``ampc_paper``; the baselines on the AMPC's drogue
+  estimate ``pid_fair``, ``fuzzy_pid_fair``, ``ndi_fair``). A variant's overrides are node
+  parameters (:func:`node_parameters`), so in the graph it flies in its base's node with those
+  parameters; it keeps its base's name and topic (``/ampc/actuator_cmd``), and reports name it
+  by the variant.
 
 Names of plug-in controllers. A controller's ``name`` attribute is its identity on the graph: it
 publishes ``/<name>/actuator_cmd`` with ``source = name``, the mode switch listens there, and
@@ -27,13 +34,16 @@ from __future__ import annotations
 import importlib
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 from importlib.metadata import EntryPoint, entry_points
 from typing import Any
 
 from refuel_ampc_node.controller import AmpcController
+from refuel_ampc_node.drogue_estimate import AmpcDrogueEstimate
 from refuel_ampc_node.node import NODE_NAME as AMPC_NODE
 from refuel_ampc_node.params import AmpcParams
 from refuel_ampc_node.params import scenario_parameters as ampc_scenario_parameters
+from refuel_baseline_node.drogue_estimate import DrogueEstimate
 from refuel_core.config_files import node_config_file
 from refuel_core.params import load_params
 from refuel_core.records import Controller
@@ -65,13 +75,84 @@ _BASELINE_PERIOD_PARAMETER = {
     "fuzzy_pid": "fuzzy_pid.pid.dt_s",
     "ndi": "ndi.dt_s",
 }
+#: Baseline parameter that puts the AMPC's drogue estimate in front of a baseline, and its
+#: value (refuel_baseline_node.drogue_estimate).
+DROGUE_ESTIMATE_PARAMETER = "drogue_estimate"
+
+
+@dataclass(frozen=True)
+class ControllerVariant:
+    """A built-in controller (``base``) with node parameters overridden (``parameters``:
+    (name, value) pairs of the base's node YAML, applied after the scenario's), and what it is
+    for (``description``, for reports)."""
+
+    name: str
+    base: str
+    parameters: tuple[tuple[str, Any], ...]
+    description: str
+
+
+#: The AMPC's extras beyond paper §4, each with the value that switches it off (the extras are
+#: described in refuel_ampc_node/README.md and config/ampc_node.yaml).
+AMPC_EXTRAS_OFF: tuple[tuple[str, Any], ...] = (
+    ("drogue_predictor", "hold"),
+    ("wave_off_range_m", 0.0),
+    ("ltv_points", 0),
+    ("bank_feedforward", False),
+    ("affine_model", False),
+    ("discretisation", "euler"),
+    ("closure_gate_window_m", [0.0, 0.0]),
+)
+#: The fair-baseline parameters: the AMPC's drogue filter and predictor, at the baselines'
+#: default look-ahead (drogue_lead_s).
+_FAIR = ((DROGUE_ESTIMATE_PARAMETER, "filtered_predicted"),)
+
+#: Built-in variants by name (module docstring).
+VARIANTS: dict[str, ControllerVariant] = {
+    v.name: v
+    for v in (
+        ControllerVariant("ampc_no_observer", AMPC_NAME, (("observer_enabled", False),),
+                          "AMPC without the incremental observer (d_hat = 0)"),
+        ControllerVariant("ampc_no_predictor", AMPC_NAME, (("drogue_predictor", "hold"),),
+                          "AMPC without the drogue predictor (drogue held where it is seen)"),
+        ControllerVariant("ampc_no_wave_off", AMPC_NAME, (("wave_off_range_m", 0.0),),
+                          "AMPC without the wave-off"),
+        ControllerVariant("ampc_no_ltv", AMPC_NAME, (("ltv_points", 0),),
+                          "AMPC without relinearisation along the horizon (one model per cycle)"),
+        ControllerVariant(
+            "ampc_paper", AMPC_NAME, AMPC_EXTRAS_OFF,
+            "AMPC in the paper's form only: Jacobian linearisation at the current state, Euler "
+            "discretisation, incremental observer, QP with the paper's constraints; no drogue "
+            "predictor, wave-off, LTV horizon, bank feedforward, affine term or closure gate"),
+        *(ControllerVariant(f"{b}_fair", b, _FAIR,
+                            f"{b} on the AMPC's drogue estimate (filter and predictor)")
+          for b in ("pid", "fuzzy_pid", "ndi")),
+    )
+}
+
+
+#: Names a plug-in controller may not take: the built-ins and their variants (their topics are
+#: taken) and the first tokens of the graph's other topics (``/receiver/actuator_cmd`` is the
+#: plant's input).
+RESERVED_NAMES = (*BUILTIN_NAMES, *VARIANTS, "baseline", "receiver", "tanker", "drogue",
+                  "guidance", "refuel")
+
+
+def variant_of(name: str) -> ControllerVariant | None:
+    """The built-in variant ``name``, or None when ``name`` is not one."""
+    return VARIANTS.get(name.strip()) if isinstance(name, str) else None
+
+
+def base_name(name: str) -> str:
+    """The built-in a variant flies as (its base), else ``name`` itself."""
+    variant = variant_of(name)
+    return variant.base if variant is not None else name.strip()
+
+
 #: Entry-point group of plug-in controllers (``[project.entry-points."refuel.controllers"]``).
 ENTRY_POINT_GROUP = "refuel.controllers"
 #: Separates the module from the callable in a ``package.module:callable`` spec.
 SPEC_SEPARATOR = ":"
-#: Names a plug-in controller may not take: the built-ins (their topics are taken) and the
-#: first tokens of the graph's other topics (``/receiver/actuator_cmd`` is the plant's input).
-RESERVED_NAMES = (*BUILTIN_NAMES, "baseline", "receiver", "tanker", "drogue", "guidance", "refuel")
 
 
 class ControllerError(ValueError):
@@ -88,6 +169,9 @@ def node_parameters(name: str, scenario: ScenarioParams) -> tuple[tuple[str, Any
     state's time (its ``dt_s`` is the MPC's own prediction step), so it takes the tanker track
     and whether the drogue is measured only.
     """
+    variant = variant_of(name)
+    if variant is not None:
+        return (*node_parameters(variant.base, scenario), *variant.parameters)
     period_s = scenario.control_period_s
     if name == AMPC_NAME:
         return ampc_scenario_parameters(scenario)
@@ -106,17 +190,28 @@ def _overrides(pairs: tuple[tuple[str, Any], ...]) -> list[str]:
             for key, value in pairs]
 
 
-def _ampc(scenario: ScenarioParams) -> Controller:
-    params = load_params(
+def _ampc_params(scenario: ScenarioParams, name: str = AMPC_NAME) -> AmpcParams:
+    """The AMPC's parameters for ``scenario`` (``name``: the AMPC or one of its variants)."""
+    return load_params(
         AmpcParams,
         AMPC_NODE,
         params_file=node_config_file("refuel_ampc_node", AMPC_NODE),
-        overrides=_overrides(node_parameters(AMPC_NAME, scenario)),
+        overrides=_overrides(node_parameters(name, scenario)),
     )
-    return AmpcController(params)
+
+
+def _ampc_factory(name: str) -> ControllerFactory:
+    def factory(scenario: ScenarioParams) -> Controller:
+        return AmpcController(_ampc_params(scenario, name))
+
+    return factory
 
 
 def _baseline(name: str) -> ControllerFactory:
+    """Factory of the baseline ``name`` (or a variant of one): with ``drogue_estimate:
+    filtered_predicted`` it flies on the drogue estimate of the AMPC this scenario would fly
+    (the shipped AMPC's filter and predictor, :class:`AmpcDrogueEstimate`)."""
+
     def factory(scenario: ScenarioParams) -> Controller:
         params = load_params(
             BaselineNodeParams,
@@ -124,7 +219,12 @@ def _baseline(name: str) -> ControllerFactory:
             params_file=node_config_file("refuel_baseline_node", BASELINE_NODE),
             overrides=_overrides(node_parameters(name, scenario)),
         )
-        return build_controller(params)
+        estimator = None
+        if params.drogue_estimate is DrogueEstimate.FILTERED_PREDICTED:
+            estimator = AmpcDrogueEstimate(
+                _ampc_params(scenario), scenario.tanker().velocity_ned_mps, params.drogue_lead_s
+            )
+        return build_controller(params, estimator=estimator)
 
     return factory
 
@@ -141,9 +241,14 @@ def _sac(scenario: ScenarioParams) -> Controller:
 
 #: Built-in factories by name.
 BUILTINS: dict[str, ControllerFactory] = {
-    AMPC_NAME: _ampc,
+    AMPC_NAME: _ampc_factory(AMPC_NAME),
     **{name: _baseline(name) for name in BASELINE_NAMES},
     RENDEZVOUS_NAME: _sac,
+}
+#: Factories of the built-in variants (each its base's factory with the variant's parameters).
+VARIANT_FACTORIES: dict[str, ControllerFactory] = {
+    name: _ampc_factory(name) if v.base == AMPC_NAME else _baseline(name)
+    for name, v in VARIANTS.items()
 }
 
 
@@ -174,9 +279,10 @@ def _plugin_entry_points() -> dict[str, EntryPoint]:
 
 
 def available_controllers() -> tuple[str, ...]:
-    """Every controller name :func:`make_controller` takes: the built-ins, then the installed
-    plug-ins (entry points) in alphabetical order. ``module:callable`` specs come on top."""
-    return (*BUILTIN_NAMES, *sorted(_plugin_entry_points()))
+    """Every controller name :func:`make_controller` takes: the built-ins, their variants, then
+    the installed plug-ins (entry points) in alphabetical order. ``module:callable`` specs come
+    on top."""
+    return (*BUILTIN_NAMES, *VARIANTS, *sorted(_plugin_entry_points()))
 
 
 def _unknown(name: str) -> ControllerError:
@@ -227,6 +333,8 @@ def resolve_factory(name: str) -> ControllerFactory:
     name = name.strip()
     if name in BUILTINS:
         return BUILTINS[name]
+    if name in VARIANT_FACTORIES:
+        return VARIANT_FACTORIES[name]
     if is_spec(name):
         target = _import_spec(name)
     else:
@@ -275,7 +383,7 @@ def make_controller(name: str, scenario: ScenarioParams) -> Controller:
     """
     factory = resolve_factory(name)
     key = name.strip()
-    if key in BUILTINS:
+    if key in BUILTINS or key in VARIANT_FACTORIES:
         return factory(scenario)
     try:
         controller = factory(scenario)
@@ -301,6 +409,8 @@ def controller_source(name: str, scenario: ScenarioParams) -> str:
     key = name.strip()
     if key in BUILTINS:
         return key
+    if key in VARIANTS:
+        return VARIANTS[key].base
     return make_controller(key, scenario).name
 
 
@@ -322,6 +432,10 @@ __all__ = [
     "BUILTIN_NAMES",
     "CONTROLLER_NAMES",
     "ENTRY_POINT_GROUP",
+    "VARIANTS",
+    "ControllerVariant",
+    "base_name",
+    "variant_of",
     "RENDEZVOUS_NAME",
     "RESERVED_NAMES",
     "ControllerError",
