@@ -11,8 +11,10 @@ from refuel_evaluation.faults import (
     command_loss,
     configuration,
     fuzzing,
+    message_loss,
     node_fuzzing,
     qp_failure,
+    recorder_integrity,
     solve_time,
 )
 from refuel_evaluation.faults.common import Profile, SuiteResult
@@ -22,18 +24,18 @@ SuiteRun = Callable[[Profile, int], SuiteResult]
 #: Implemented suites, by name (issue 18's number in the comment).
 SUITES: dict[str, SuiteRun] = {
     "command_stream_loss": command_loss.run_suite,  # 1
+    "message_loss_jitter_reorder": message_loss.run_suite,  # 3
     "fuzzing": fuzzing.run_suite,  # 4
     "fuzzing_node_callbacks": node_fuzzing.run_suite,  # 4
     "qp_failure_injection": qp_failure.run_suite,  # 5
     "solve_time_monitor": solve_time.run_suite,  # 6
     "breakaway_criteria": breakaway_criteria.run_suite,  # 7
+    "recorder_integrity": recorder_integrity.run_suite,  # 8
     "configuration": configuration.run_suite,  # 10
 }
 #: Suites of the issue not built yet, with why.
 NOT_IMPLEMENTED: dict[str, str] = {
     "node_killed": "suite 2 needs the --realtime node graph; not built in process",
-    "message_loss_jitter_reorder": "suite 3 needs a DDS fault proxy between nodes; not built",
-    "recorder_killed": "suite 8 needs the launched graph and its recorder; not built",
     "isolation": "suite 9 needs several graphs on DDS domains; not built",
 }
 #: Seed base when none is given.
