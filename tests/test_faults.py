@@ -137,3 +137,9 @@ def test_non_finite_walk_finds_nested_numbers() -> None:
     assert node_fuzzing.non_finite_numbers(msg) == 0
     msg.velocity_map_mps.y = math.inf
     assert node_fuzzing.non_finite_numbers(msg) == 1
+
+
+def test_persistent_qp_failure_breaks_away_after_five_cycles() -> None:
+    result = qp_failure.run_suite(Profile.QUICK, 1000, seeds=0, breakaway_trials=1)
+    assert result.passed, result.failures
+    assert result.figures["persistent_failure"]["failed_mpc_cycles_to_breakaway"] == [5]

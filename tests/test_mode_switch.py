@@ -142,17 +142,21 @@ def drogue_with_axis(t_s: float, axis_ned: np.ndarray) -> DrogueState:
 @pytest.mark.parametrize(
     ("behind_plane_m", "closure_mps", "breaks_away"),
     [
-        (0.4, 1.7, True),  # inside the capture guard, faster than the capture window: a strike
-        (0.4, 1.4, False),  # inside the window: may latch
-        (0.8, 1.7, False),  # beyond capture_guard_range_m, below max_closure_mps
-        (0.8, 3.5, True),  # the coarse limit of the guard range
+        # v_max = 1.5 m/s, a = 2 m/s^2: limit sqrt(2.25 + 4 s) = 1.75 m/s at 0.2 m, 2.33 at 0.8 m
+        (0.2, 1.85, True),  # cannot brake to the capture window by the plane: a strike
+        (0.2, 1.65, False),  # can still brake
+        (0.8, 2.45, True),
+        (0.8, 2.2, False),
+        (1.2, 2.9, False),  # beyond capture_guard_range_m, below max_closure_mps
+        (1.2, 3.5, True),  # the coarse limit of the guard range
     ],
 )
 def test_strike_guard_judges_the_capture_window(
     behind_plane_m: float, closure_mps: float, breaks_away: bool
 ) -> None:
     params = ModeSwitchParams()
-    assert params.capture_guard_range_m == pytest.approx(0.5)
+    assert params.capture_guard_range_m == pytest.approx(1.0)
+    assert params.strike_decel_mps2 == pytest.approx(2.0)
     ms = ModeSwitch(params)
     step(ms, 0.0, probe_behind(9.0))
     d = step(ms, 0.02, probe_behind(behind_plane_m), closure_mps=closure_mps)

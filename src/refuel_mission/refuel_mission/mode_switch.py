@@ -8,14 +8,16 @@ An explicit state machine::
     any mode --(limit broken)--> BREAKAWAY (terminal for the run)
 
 Breakaway triggers (each a named :class:`BreakawayReason`): closure too fast near the drogue
-(above ``max_closure_mps`` inside the guard range, and above the capture window's upper end
-inside ``capture_guard_range_m`` of the capture plane: such a probe would strike the drogue
-instead of latching), lateral/vertical error too large near the drogue, the probe tip past the
-capture plane by ``past_plane_margin_m`` without a capture (a miss: nothing can latch any more
-and the probe is now beside the hose), a controller's or the drogue's stream stale,
-a non-finite or implausible command (:func:`refuel_core.rejections.command_problem`), a
-controller reporting a failed status repeatedly, the docking approach drifting beyond
-``max_docking_range_m``, or the mission time limit.
+(above ``max_closure_mps`` inside the guard range; and, inside ``capture_guard_range_m`` of the
+capture plane, faster than the approach can still brake to the capture window's upper end
+v_max by the plane at ``strike_decel_mps2``: v > sqrt(v_max^2 + 2 a s), s the distance to the
+plane; such a probe would strike the drogue instead of latching), lateral/vertical error too
+large near the drogue, the probe tip past the capture plane by ``past_plane_margin_m`` without
+a capture (a miss: nothing can latch any more and the probe is now beside the hose), a
+controller's or the drogue's stream stale, a non-finite or implausible command
+(:func:`refuel_core.rejections.command_problem`), a controller reporting a failed status
+repeatedly, the docking approach drifting beyond ``max_docking_range_m``, or the mission time
+limit.
 
 In BREAKAWAY the switch itself commands wings level (aileron and rudder neutral), the elevator
 of the last valid command plus a nose-down increment, and idle throttle: the receiver
@@ -46,6 +48,20 @@ from refuel_core.records import ActuatorCommand, ControllerStatus, DrogueState, 
 from refuel_core.rejections import RejectCause, command_problem
 
 FloatArray = npt.NDArray[np.float64]
+
+#: Failed MPC cycles in a row that end the approach (runtime-assurance practice: a fallback
+#: plan may bridge a few failed solves, not a persistent failure; issue 18 asks for 5).
+FAILED_CYCLES_LIMIT = 5
+#: Control periods per AMPC cycle: 0.1 s MPC step (refuel_ampc_node ``dt_s``, paper Table 1)
+#: over the 20 ms control period; every tick of a failed cycle reports its fallback status.
+CONTROL_PERIODS_PER_MPC_CYCLE = 5
+#: Consecutive non-OK ticks that trigger breakaway: FAILED_CYCLES_LIMIT cycles of ticks.
+FAILED_TICKS_LIMIT = FAILED_CYCLES_LIMIT * CONTROL_PERIODS_PER_MPC_CYCLE
+#: Closing deceleration an approach can still make in its last metre [m/s^2] (the strike guard's
+#: braking allowance): chosen on tuning seeds 1000-1039 (docking from 10 m and whole missions)
+#: as the smallest allowance that breaks off none of their successful approaches; the AMPC shed
+#: 1.5 m/s in 0.78 s (about 2 m/s^2 relative to the drogue) in the fastest of them.
+STRIKE_DECEL_MPS2 = 2.0
 
 
 class BreakawayReason(enum.Enum):
@@ -87,7 +103,7 @@ class ModeSwitchParams:
         2.0, "lateral/vertical miss that triggers breakaway inside the guard range [m]", low=0.1
     )
     capture_guard_range_m: float = param(
-        0.5,
+        1.0,
         "distance behind the capture plane inside which the closure must be in the capture "
         "window [m]",
         low=0.0,
@@ -97,6 +113,11 @@ class ModeSwitchParams:
         "closure along the drogue axis that triggers breakaway inside capture_guard_range_m "
         "(the capture window's upper end: faster is a strike, not a capture) [m/s]",
         low=0.1,
+    )
+    strike_decel_mps2: float = param(
+        STRIKE_DECEL_MPS2,
+        "closing deceleration the approach can still make before the capture plane [m/s^2]",
+        low=0.0,
     )
     past_plane_margin_m: float = param(
         0.1,
@@ -110,7 +131,7 @@ class ModeSwitchParams:
         30.0, "range from the drogue beyond which a docking approach is abandoned [m]", low=1.0
     )
     failed_ticks_limit: int = param(
-        10, "consecutive non-OK controller ticks that trigger breakaway", low=1
+        FAILED_TICKS_LIMIT, "consecutive non-OK controller ticks that trigger breakaway", low=1
     )
     time_limit_s: float = param(120.0, "mission time limit [s]", low=1.0)
     breakaway_throttle: float = param(
@@ -289,9 +310,8 @@ class ModeSwitch:
                     self._breakaway(BreakawayReason.LATERAL_ERROR)
                     return
             plane_m, plane_closure_mps = plane
-            if (
-                0.0 < plane_m <= p.capture_guard_range_m
-                and plane_closure_mps > p.capture_closure_max_mps
+            if 0.0 < plane_m <= p.capture_guard_range_m and plane_closure_mps > math.sqrt(
+                p.capture_closure_max_mps**2 + 2.0 * p.strike_decel_mps2 * plane_m
             ):
                 self._breakaway(BreakawayReason.CLOSURE_TOO_FAST)
                 return

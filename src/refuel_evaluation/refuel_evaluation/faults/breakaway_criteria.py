@@ -80,6 +80,10 @@ def cases(params: ModeSwitchParams) -> list[Case]:
     nan_cmd = ActuatorCommand(math.nan, 0.0, 0.0, 0.6)
     huge_cmd = ActuatorCommand(50.0, 0.0, 0.0, 0.6)
 
+    strike_along = 0.5 * params.capture_guard_range_m
+    strike_limit = math.sqrt(params.capture_closure_max_mps**2
+                             + 2.0 * params.strike_decel_mps2 * strike_along)
+
     def frozen_at(t: float) -> float:
         return min(t, VIOLATION_S - stale)
 
@@ -110,11 +114,11 @@ def cases(params: ModeSwitchParams) -> list[Case]:
         # Probe 0.5 m past the drogue plane, on the axis, no capture reported.
         Case("probe_past_drogue_plane", BreakawayReason.PROBE_PAST_DROGUE,
              lambda t, v: _nominal(t, params, along=-0.5 if v else START_BEHIND_M)),
-        # Inside the capture guard range, closing faster than the capture window (a strike).
+        # Inside the capture guard range, closing faster than the approach can brake to the
+        # capture window by the plane (a strike).
         Case("strike_closure", BreakawayReason.CLOSURE_TOO_FAST,
-             lambda t, v: _nominal(t, params, along=0.5 * params.capture_guard_range_m,
-                                   closure=params.capture_closure_max_mps + 0.2 if v
-                                   else CLOSURE_MPS)),
+             lambda t, v: _nominal(t, params, along=strike_along,
+                                   closure=strike_limit + 0.2 if v else CLOSURE_MPS)),
     ]
 
 

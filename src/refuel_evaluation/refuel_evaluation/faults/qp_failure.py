@@ -35,13 +35,16 @@ from refuel_evaluation.metrics import compute_metrics
 INJECTED_STATUSES = (SolveStatus.INFEASIBLE, SolveStatus.MAX_ITERATIONS, SolveStatus.NON_FINITE)
 #: Fractions of the MPC cycles whose solve fails.
 RATES = (0.01, 0.10)
-#: Seeds per condition (no injection, each rate) and breakaway trials, per profile.
-SEEDS = {Profile.QUICK: 3, Profile.FULL: 40}
+#: Seeds per condition (no injection, each rate) and breakaway trials, per profile (the full
+#: profile's 100 resolve the issue's 1-point bound on the success drop at 1 %).
+SEEDS = {Profile.QUICK: 3, Profile.FULL: 100}
 BREAKAWAY_TRIALS = {Profile.QUICK: 2, Profile.FULL: 20}
 #: Simulated time of a run [s] (the AMPC docks the default scenario at about 11 s).
 RUN_S = 14.0
 #: Window of the start of the persistent failure in the breakaway trials [s].
 PERSISTENT_WINDOW_S = (1.0, 4.0)
+#: Largest success drop the issue allows at the 1 % injection rate [-].
+MAX_SUCCESS_DROP_AT_1PCT = 0.01
 #: Consecutive failed solves after which the issue wants a breakaway.
 ISSUE_FAILURES_LIMIT = 5
 #: A command may exceed a limit by this much (the controller's own tolerance) [rad, -].
@@ -223,8 +226,16 @@ def run_suite(profile: Profile, seed_base: int, seeds: int | None = None,
         ticks_to_breakaway.append(round(ticks, 6))
     scenario = load_scenario("default", ())
     ticks_per_cycle = round(AmpcParams().dt_s / scenario.control_period_s)
+    cycles_to_breakaway = [math.ceil(t / ticks_per_cycle) for t in ticks_to_breakaway]
+    wrong = [c for c in cycles_to_breakaway if c != ISSUE_FAILURES_LIMIT]
+    if wrong:
+        result.failures.append(f"breakaway after {wrong} failed MPC cycles in a row, want "
+                               f"{ISSUE_FAILURES_LIMIT}")
     result.trials = n * (1 + len(RATES)) + nb
     drop = (success[0.0] - success[RATES[0]]) / n if n else math.nan
+    if drop > MAX_SUCCESS_DROP_AT_1PCT:
+        result.failures.append(f"success drops by {drop:.1%} at {RATES[0]:.0%} injected "
+                               f"failures, more than {MAX_SUCCESS_DROP_AT_1PCT:.0%}")
     result.figures = {
         "seeds_per_rate": n,
         "by_rate": by_rate,
@@ -235,8 +246,7 @@ def run_suite(profile: Profile, seed_base: int, seeds: int | None = None,
             "failed_ticks_limit": limit,
             "ticks_per_mpc_cycle": ticks_per_cycle,
             "non_ok_ticks_to_breakaway": ticks_to_breakaway,
-            "failed_mpc_cycles_to_breakaway": [math.ceil(t / ticks_per_cycle)
-                                               for t in ticks_to_breakaway],
+            "failed_mpc_cycles_to_breakaway": cycles_to_breakaway,
             "issue_asks_failures": ISSUE_FAILURES_LIMIT,
         },
     }
