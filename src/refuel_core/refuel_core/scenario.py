@@ -11,7 +11,11 @@ run and which controllers fly. The embedded scenarios live in ``refuel_bringup/s
   ``wind.crosswind``, :mod:`refuel_core.wind.crosswind`), started 16 m behind the drogue;
 * ``realistic`` - with the receiver's bow wave and the ``modest`` relative navigation
   (group ``sensing``, :mod:`refuel_core.sensing`): noise and one period of latency;
+* ``light`` and ``severe`` - the paper's scenario in MIL-F-8785C light (1.13 m/s) or severe
+  (6.44 m/s) turbulence at 6000 m (presets of :mod:`refuel_core.wind.dryden`);
 * ``calm`` - no wake, no turbulence (debugging).
+
+docs/scenarios.md lists every scenario with its random variables.
 
 The run's random draws (start offsets, turbulence seed) come from one ``seed``: the same seed
 gives the same run in process and through the graph.
