@@ -19,6 +19,7 @@
   <exec_depend>refuel_ampc_node</exec_depend>
   <exec_depend>refuel_baseline_node</exec_depend>
   <exec_depend>refuel_sac_node</exec_depend>
+  <exec_depend>refuel_sac_training</exec_depend>
   <exec_depend>refuel_msgs</exec_depend>
   <exec_depend>refuel_msgs_py</exec_depend>
   <exec_depend>refuel_mission</exec_depend>

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>refuel_core</exec_depend>
   <exec_depend>refuel_msgs</exec_depend>
   <exec_depend>refuel_msgs_py</exec_depend>

@@ -83,6 +83,10 @@ COMMAND_MODULES: dict[str, tuple[str, str]] = {
     "montecarlo": (
         "refuel_bringup.commands.montecarlo", "seeded campaigns (pool or Ray), one table"
     ),
+    "paper": (
+        "refuel_bringup.commands.paper",
+        "the paper's evaluation: Tables 2 and 3 beside ours, ablations, fair baselines",
+    ),
     "train": ("refuel_bringup.commands.train", "train the SAC (or DDPG) rendezvous agent"),
 }
 

@@ -12,7 +12,8 @@
 - a built-in *variant* (:data:`VARIANTS`): a built-in with some of its node parameters
   overridden (the AMPC ablations ``ampc_no_observer``, ``ampc_no_predictor``,
   ``ampc_no_wave_off``, ``ampc_no_ltv``, ``ampc_paper``; the baselines on the AMPC's drogue
-  estimate ``pid_fair``, ``fuzzy_pid_fair``, ``ndi_fair``). A variant's overrides are node
+  estimate ``pid_fair``, ``fuzzy_pid_fair``, ``ndi_fair``; the PIDs without anti-windup
+  ``pid_no_anti_windup``, ``fuzzy_pid_no_anti_windup``). A variant's overrides are node
   parameters (:func:`node_parameters`), so in the graph it flies in its base's node with those
   parameters; it keeps its base's name and topic (``/ampc/actuator_cmd``), and reports name it
   by the variant.
@@ -32,12 +33,14 @@ fault and, for an unknown name, lists :func:`available_controllers`.
 from __future__ import annotations
 
 import importlib
+import json
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib.metadata import EntryPoint, entry_points
 from typing import Any
 
+import yaml
 from refuel_ampc_node.controller import AmpcController
 from refuel_ampc_node.drogue_estimate import AmpcDrogueEstimate
 from refuel_ampc_node.node import NODE_NAME as AMPC_NODE
@@ -45,7 +48,7 @@ from refuel_ampc_node.params import AmpcParams
 from refuel_ampc_node.params import scenario_parameters as ampc_scenario_parameters
 from refuel_baseline_node.drogue_estimate import DrogueEstimate
 from refuel_core.config_files import node_config_file
-from refuel_core.params import load_params
+from refuel_core.params import load_params, load_yaml
 from refuel_core.records import Controller
 from refuel_core.scenario import ScenarioParams
 from refuel_graph.names import InvalidNameError, validate_node_name
@@ -127,6 +130,11 @@ VARIANTS: dict[str, ControllerVariant] = {
         *(ControllerVariant(f"{b}_fair", b, _FAIR,
                             f"{b} on the AMPC's drogue estimate (filter and predictor)")
           for b in ("pid", "fuzzy_pid", "ndi")),
+        ControllerVariant("pid_no_anti_windup", "pid", (("pid.anti_windup", "off"),),
+                          "PID with its anti-windup off (the windup of paper §5.3.2)"),
+        ControllerVariant("fuzzy_pid_no_anti_windup", "fuzzy_pid",
+                          (("fuzzy_pid.pid.anti_windup", "off"),),
+                          "fuzzy PID with its anti-windup off (the windup of paper §5.3.2)"),
     )
 }
 
@@ -185,9 +193,21 @@ def node_parameters(name: str, scenario: ScenarioParams) -> tuple[tuple[str, Any
     raise _unknown(name)
 
 
+def _override_value(value: Any) -> str:
+    """``value`` as the YAML text of a ``name:=value`` override that reads back as ``value``: a
+    string as it is unless YAML would read it as something else (``off`` is a bool), then
+    quoted; anything else as JSON (a subset of YAML: ``true``, ``[0.0, 0.0]``)."""
+    if isinstance(value, str):
+        try:
+            reads_back = load_yaml(value) == value
+        except yaml.YAMLError:
+            reads_back = False
+        return value if reads_back else json.dumps(value)
+    return json.dumps(value)
+
+
 def _overrides(pairs: tuple[tuple[str, Any], ...]) -> list[str]:
-    return [f"{key}:={str(value).lower() if isinstance(value, bool) else value}"
-            for key, value in pairs]
+    return [f"{key}:={_override_value(value)}" for key, value in pairs]
 
 
 def _ampc_params(scenario: ScenarioParams, name: str = AMPC_NAME) -> AmpcParams:
