@@ -11,6 +11,7 @@ from refuel_evaluation.faults import (
     command_loss,
     configuration,
     fuzzing,
+    isolation,
     message_loss,
     node_fuzzing,
     qp_failure,
@@ -31,12 +32,12 @@ SUITES: dict[str, SuiteRun] = {
     "solve_time_monitor": solve_time.run_suite,  # 6
     "breakaway_criteria": breakaway_criteria.run_suite,  # 7
     "recorder_integrity": recorder_integrity.run_suite,  # 8
+    "isolation": isolation.run_suite,  # 9
     "configuration": configuration.run_suite,  # 10
 }
 #: Suites of the issue not built yet, with why.
 NOT_IMPLEMENTED: dict[str, str] = {
     "node_killed": "suite 2 needs the --realtime node graph; not built in process",
-    "isolation": "suite 9 needs several graphs on DDS domains; not built",
 }
 #: Seed base when none is given.
 DEFAULT_SEED_BASE = 1000

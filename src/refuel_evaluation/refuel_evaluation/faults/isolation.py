@@ -1,0 +1,303 @@
+"""Suite 9: isolation of graphs from each other and from foreign publishers.
+
+Real graphs (``refuel mission``, the PID docking phase, in subprocesses through the ``refuel``
+executable, so this package imports nothing of the launcher), all three of a trial at once:
+
+* **two domains at once**: graph A on one domain and graph B on another; a foreign node on
+  A's domain (no run identity: run_id 0) answers every receiver state with commands on
+  ``/receiver/actuator_cmd`` (well-formed, NaN, 1e300), forged commands on the controller's
+  topic and garbage drogue states. Both must exit 0; neither bag may hold a message stamped
+  with the other graph's run identity; each trajectory must equal its in-process run to
+  :data:`SAME_TRAJECTORY_TOL_M` (so no foreign message acted), and the sim's ``/diagnostics``
+  in bag A must count every foreign command as refused (``foreign_run``).
+* **two graphs on one domain**: graph D is started on A's domain at the same moment; the
+  domain check must make exactly one of A and D give way with exit status 5
+  (``EXIT_DOMAIN_BUSY``) naming the domain, leaving no bag or one marked ``domain_busy``
+  (never a run's result), while the other flies undisturbed (the checks above, for whichever
+  of the two flew).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from refuel_core.scenarios import load_scenario
+from refuel_graph.executor import Executor
+from refuel_graph.runtime import Node
+from refuel_graph.testing import pick_domain_id
+from refuel_mission.inprocess import run_docking
+from refuel_mission.registry import make_controller
+from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, AircraftState, DrogueState
+from refuel_recording.bag_reader import open_bag
+
+from refuel_evaluation.faults.common import Profile, SuiteResult
+from refuel_evaluation.metrics import rejections_from_bag, trace_from_bag
+from refuel_graph import qos
+
+#: The launcher's exit status when another graph runs on the domain (refuel_bringup's
+#: EXIT_DOMAIN_BUSY, docs/exit-statuses.md; restated: the bringup layer sits above this one,
+#: and a test checks the two agree).
+EXIT_DOMAIN_BUSY = 5
+#: The outcome in summary.json of a bag whose graph gave way (refuel mission's "domain_busy").
+YIELDED_OUTCOME = "domain_busy"
+#: The ``refuel`` command of this environment (the console script beside the interpreter).
+REFUEL_CLI = str(Path(sys.executable).with_name("refuel"))
+#: Repetitions of each trial per profile.
+TRIALS = {Profile.QUICK: 1, Profile.FULL: 10}
+#: Docking controller and simulated time of each graph (cheap; isolation is not about control).
+CONTROLLER = "pid"
+#: Simulated time of each graph [s].
+TIME_LIMIT_S = 4.0
+#: Graph and in-process runs may differ only by floating-point summation order [m].
+SAME_TRAJECTORY_TOL_M = 1e-9
+#: Longest wait for a launch [s] (generous: graphs on a loaded 2-core machine start slowly).
+LAUNCH_TIMEOUT_S = 300.0
+#: Intruder's spin period [s].
+SPIN_S = 0.05
+#: Lines of launch output kept in a failure line.
+LOG_TAIL_CHARS = 1500
+
+
+@dataclass
+class Intruder:
+    """A foreign node on a domain: what it sent, by kind [messages]."""
+
+    domain: int
+    sent: Counter[str] = field(default_factory=Counter)
+    stop: threading.Event = field(default_factory=threading.Event)
+
+    def run(self) -> None:
+        """Answer every receiver state until :attr:`stop` (see the module docstring)."""
+        node = Node("intruder", [], domain_id=self.domain)
+        cmd = node.create_publisher(ActuatorCommand, "/receiver/actuator_cmd", qos.DEFAULT)
+        ctl = node.create_publisher(ActuatorCommand, f"/{CONTROLLER}/actuator_cmd", qos.DEFAULT)
+        drogue = node.create_publisher(DrogueState, "/drogue/state", qos.DEFAULT)
+        answered: set[int] = set()
+
+        def on_state(msg: AircraftState) -> None:
+            step = int(msg.step)
+            if step in answered:
+                return
+            answered.add(step)
+            for kind, elevator, throttle in (("command", 0.0, 0.0), ("nan", math.nan, 0.5),
+                                             ("huge", 1e300, 1e9)):
+                cmd.publish(ActuatorCommand(header=msg.header, step=step, elevator_rad=elevator,
+                                            aileron_rad=0.3, throttle=throttle, source="ampc"))
+                self.sent[kind] += 1
+            ctl.publish(ActuatorCommand(header=msg.header, step=step, aileron_rad=0.3,
+                                        throttle=0.0, source=CONTROLLER))
+            self.sent["controller"] += 1
+            drogue.publish(DrogueState(header=msg.header, step=step, tension_attach_n=math.nan))
+            self.sent["drogue"] += 1
+
+        node.create_subscription(AircraftState, "/receiver/state", on_state, qos.DEFAULT)
+        executor = Executor([node])
+        try:
+            while not self.stop.is_set():
+                executor.spin_once(SPIN_S)
+        finally:
+            executor.close()
+            node.close()
+
+
+@contextmanager
+def intruding(domain: int) -> Iterator[Intruder]:
+    """An :class:`Intruder` running in a thread for the duration of the block."""
+    intruder = Intruder(domain)
+    thread = threading.Thread(target=intruder.run, daemon=True)
+    thread.start()
+    try:
+        yield intruder
+    finally:
+        intruder.stop.set()
+        thread.join(timeout=10)
+
+
+def _mission_cmd(seed: int, out: Path, time_limit_s: float) -> list[str]:
+    return [REFUEL_CLI, "mission", "default", "--seed", str(seed), "--controller", CONTROLLER,
+            "-p", f"time_limit_s:={time_limit_s}", "--out", str(out)]
+
+
+@contextmanager
+def launched(cmd: list[str], domain: int, cwd: Path) -> Iterator[subprocess.Popen[str]]:
+    """A ``refuel`` launch on ``domain``, killed on the way out if it still runs."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+
+
+def run_ids(bag: Path) -> Counter[int]:
+    """Messages per run identity in ``bag`` (every message with a ``run_id`` field)."""
+    counts: Counter[int] = Counter()
+    with open_bag(bag) as b:
+        for m in b.messages():
+            run_id = getattr(m.message, "run_id", None)
+            if run_id is not None:
+                counts[int(run_id)] += 1
+    return counts
+
+
+def own_run_id(bag: Path) -> int | None:
+    """The run identity the bag's own sim stamped on most receiver states."""
+    counts: Counter[int] = Counter()
+    with open_bag(bag) as b:
+        for m in b.messages(topics=["/receiver/state"]):
+            counts[int(m.message.run_id)] += 1
+    return counts.most_common(1)[0][0] if counts else None
+
+
+def trajectory_error_m(bag: Path, seed: int, time_limit_s: float) -> float:
+    """Largest difference [m] between the bag's trajectory and the in-process run's (inf when
+    their lengths differ)."""
+    graph = trace_from_bag(bag)
+    scenario = load_scenario("default", (f"seed:={seed}", f"docking_controller:={CONTROLLER}",
+                                         f"time_limit_s:={time_limit_s}"))
+    local = run_docking(scenario, make_controller(CONTROLLER, scenario)).trace
+    if local.t_s.shape != graph.t_s.shape:
+        return math.inf
+    return float(np.max(np.abs(local.rel_tanker_m - graph.rel_tanker_m)))
+
+
+def _drain(proc: subprocess.Popen[str], lines: list[str], ready: threading.Event) -> None:
+    """Read a launch's output to its end (so it never blocks on a full pipe); set ``ready`` at
+    its "graph ready" line."""
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        lines.append(line)
+        if "graph ready" in line:
+            ready.set()
+
+
+def yielded_outcome(bag: Path) -> str | None:
+    """The outcome a graph that gave way wrote in its bag's ``summary.json`` (None: no bag; a
+    graph that saw the other before it started records nothing, one that started together
+    with it stops and marks its bag)."""
+    if not bag.exists():
+        return None
+    try:
+        return str(json.loads((bag / "summary.json").read_text()).get("outcome"))
+    except (OSError, ValueError) as exc:
+        return f"unreadable summary.json ({type(exc).__name__})"
+
+
+def isolation_trial(root: Path, seed: int) -> dict[str, Any]:
+    """Graphs A and D on one domain (with an intruder) and B on another, all started at once
+    (see the module docstring)."""
+    problems: list[str] = []
+    domains = (pick_domain_id(), pick_domain_id())
+    while domains[1] == domains[0]:
+        domains = (domains[0], pick_domain_id())
+    plan = {"A": (seed, domains[0]), "D": (seed + 2, domains[0]), "B": (seed + 1, domains[1])}
+    bags = {name: root / name.lower() for name in plan}
+    logs: dict[str, list[str]] = {name: [] for name in plan}
+    figures: dict[str, Any] = {"domains": list(domains), "problems": problems}
+    with contextlib.ExitStack() as stack:
+        intruder = stack.enter_context(intruding(domains[0]))
+        procs = {name: stack.enter_context(
+            launched(_mission_cmd(s, bags[name], TIME_LIMIT_S), domain, root))
+            for name, (s, domain) in plan.items()}
+        readers = [threading.Thread(target=_drain, args=(procs[n], logs[n], threading.Event()),
+                                    daemon=True) for n in plan]
+        for reader in readers:
+            reader.start()
+        for proc in procs.values():
+            proc.wait(timeout=LAUNCH_TIMEOUT_S)
+        for reader in readers:
+            reader.join(timeout=10)
+    exits = {name: proc.returncode for name, proc in procs.items()}
+    figures["exit"] = exits
+    figures["intruder_sent"] = dict(intruder.sent)
+    one_domain = sorted(("A", "D"), key=lambda n: exits[n])
+    flown, yielded = one_domain
+    if exits["B"] != 0:
+        problems.append(f"graph B exit {exits['B']}: {''.join(logs['B'])[-LOG_TAIL_CHARS:]}")
+    if exits[flown] != 0 or exits[yielded] != EXIT_DOMAIN_BUSY:
+        problems.append(f"on one domain, A and D exit {exits['A']} and {exits['D']} (want one "
+                        f"0 and one {EXIT_DOMAIN_BUSY}): "
+                        f"{''.join(logs['A'] + logs['D'])[-LOG_TAIL_CHARS:]}")
+    else:
+        figures["gave_way"] = yielded
+        if f"ROS_DOMAIN_ID={domains[0]}" not in "".join(logs[yielded]):
+            problems.append(f"graph {yielded}'s refusal does not name the domain")
+        outcome = yielded_outcome(bags[yielded])
+        figures["yielded_bag_outcome"] = outcome
+        if outcome not in (None, YIELDED_OUTCOME):
+            problems.append(f"graph {yielded} gave way but its bag's outcome is {outcome!r}")
+    if problems:
+        return figures
+    pair = (flown, "B")
+    own = [own_run_id(bags[n]) for n in pair]
+    ids = [run_ids(bags[n]) for n in pair]
+    crossed = (ids[0].get(own[1], 0) + ids[1].get(own[0], 0)
+               if own[0] is not None and own[1] is not None else -1)
+    figures["run_ids"] = dict(zip(pair, own, strict=True))
+    figures["crossed_messages"] = crossed
+    # Besides the intruder's (run 0): messages of the graph that gave way, refused by identity.
+    figures["other_run_ids"] = {n: sorted(k for k in i if k != o)
+                                for n, i, o in zip(pair, ids, own, strict=True)}
+    if crossed != 0 or own[0] == own[1]:
+        problems.append(f"messages of the other domain's graph in a bag: {crossed} "
+                        f"(run ids {own})")
+    errors = {n: trajectory_error_m(bags[n], plan[n][0], TIME_LIMIT_S) for n in pair}
+    figures["trajectory_error_m"] = errors
+    if not all(e < SAME_TRAJECTORY_TOL_M for e in errors.values()):
+        problems.append(f"a trajectory differs from its in-process run: {errors} m")
+    rejected = rejections_from_bag(bags[flown])
+    figures["foreign_run_refused"] = {node: c.get("foreign_run", 0)
+                                      for node, c in rejected.items()}
+    refused_by_sim = figures["foreign_run_refused"].get("sim_node", 0)
+    if not intruder.sent["command"]:
+        problems.append("the intruder sent nothing (it never saw a receiver state)")
+    if refused_by_sim < intruder.sent["command"]:
+        problems.append(f"the sim refused {refused_by_sim} of {intruder.sent['command']} "
+                        "foreign commands")
+    return figures
+
+
+def run_suite(profile: Profile, seed_base: int, trials: int | None = None) -> SuiteResult:
+    """Suite 9: ``trials`` isolation trials (default: the profile's)."""
+    start = time.perf_counter()
+    n = TRIALS[profile] if trials is None else trials
+    result = SuiteResult("isolation")
+    runs: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory(prefix="refuel_faults_iso_") as tmp:
+        for i in range(n):
+            t0 = time.perf_counter()
+            (root := Path(tmp) / f"trial{i}").mkdir()
+            figures = isolation_trial(root, seed_base + 3 * i)
+            figures["wall_time_s"] = round(time.perf_counter() - t0, 1)
+            runs.append(figures)
+            result.failures.extend(f"trial {i}: {p}" for p in figures["problems"])
+    result.trials = n
+    result.figures = {
+        "controller": CONTROLLER,
+        "trials": [{k: v for k, v in f.items() if k != "problems"} for f in runs],
+        "crossed_messages": sum(max(0, f.get("crossed_messages", 0)) for f in runs),
+        "foreign_messages_sent": sum(sum(f["intruder_sent"].values()) for f in runs),
+        "foreign_messages_refused": sum(sum(f.get("foreign_run_refused", {}).values())
+                                        for f in runs),
+        "one_graph_gave_way_on_one_domain": sum("gave_way" in f for f in runs),
+    }
+    result.wall_time_s = time.perf_counter() - start
+    return result.finish()
