@@ -16,6 +16,7 @@ from refuel_ampc_node.reference import (
     ClosurePlanner,
     ClosureProfile,
     DroguePredictor,
+    HoldDroguePredictor,
     IncrementArDroguePredictor,
     WaveOff,
 )
@@ -255,3 +256,11 @@ def test_shipped_increment_ar_coefficients_are_stable_and_validated() -> None:
         AmpcParams(drogue_increment_ar_y=(1.5, 0.0))  # increments would grow: pole at 1.5
     with pytest.raises(ParameterError, match="drogue_increment_ar_x"):
         AmpcParams(drogue_increment_ar_x=(0.5,))  # order differs from the other axes
+
+
+def test_the_hold_predictor_keeps_the_drogue_where_it_is_seen() -> None:
+    predictor = HoldDroguePredictor()
+    predictor.observe(np.array([1.0, 2.0, 3.0]), np.array([0.5, 0.5, 0.5]))
+    pos, vel = predictor.predict(np.array([0.1, -0.2, 0.3]), np.arange(1, 21) * 0.1)
+    assert pos.shape == (20, 3) and vel.shape == (20, 3)
+    assert np.all(pos == np.array([0.1, -0.2, 0.3])) and np.all(vel == 0.0)
