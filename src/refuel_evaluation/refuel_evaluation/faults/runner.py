@@ -14,6 +14,7 @@ from refuel_evaluation.faults import (
     isolation,
     message_loss,
     node_fuzzing,
+    node_killed,
     qp_failure,
     recorder_integrity,
     solve_time,
@@ -25,6 +26,7 @@ SuiteRun = Callable[[Profile, int], SuiteResult]
 #: Implemented suites, by name (issue 18's number in the comment).
 SUITES: dict[str, SuiteRun] = {
     "command_stream_loss": command_loss.run_suite,  # 1
+    "node_killed": node_killed.run_suite,  # 2
     "message_loss_jitter_reorder": message_loss.run_suite,  # 3
     "fuzzing": fuzzing.run_suite,  # 4
     "fuzzing_node_callbacks": node_fuzzing.run_suite,  # 4
@@ -35,10 +37,8 @@ SUITES: dict[str, SuiteRun] = {
     "isolation": isolation.run_suite,  # 9
     "configuration": configuration.run_suite,  # 10
 }
-#: Suites of the issue not built yet, with why.
-NOT_IMPLEMENTED: dict[str, str] = {
-    "node_killed": "suite 2 needs the --realtime node graph; not built in process",
-}
+#: Suites of the issue not built yet, with why (none left).
+NOT_IMPLEMENTED: dict[str, str] = {}
 #: Seed base when none is given.
 DEFAULT_SEED_BASE = 1000
 
