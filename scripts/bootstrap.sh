@@ -30,3 +30,5 @@ fi
 # refuel_sim_node/rigid_body_equations.py): without this the first node processes of a run would
 # each spend several seconds compiling at start-up. A no-op (under a second) once cached.
 .venv/bin/python -c "from refuel_sim_node.rigid_body_model import RigidBodyModel; RigidBodyModel()"
+# The same for the hose-drogue's RATTLE kernels (beside refuel_drogue_node/hose_kernels.py).
+.venv/bin/python -c "from refuel_drogue_node.hose_kernels import compile_kernels; compile_kernels()"

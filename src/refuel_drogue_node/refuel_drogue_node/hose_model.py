@@ -36,12 +36,15 @@ free-trail tension that is one substep per 0.02 s control period.
 One substep h:
   1. x* = x + h v + h^2/2 M^-1 F(x, v);  prescribed masses (attach, engaged drogue) placed at t+h;
   2. SHAKE: x' = x* + M^-1 G(x)^T lambda with |x'_{k+1} - x'_k| = l(t+h) for every taut link,
-     solved by Newton iterations on the tridiagonal system in lambda (LAPACK gtsv);
+     solved by Newton iterations on the tridiagonal system in lambda (partial pivoting, as
+     LAPACK gtsv);
   3. v_half = (x' - x) / h;  v* = v_half + h/2 M^-1 F(x', v_half + h/2 M^-1 F);
   4. velocity projection (tridiagonal in mu): d_k . (v'_{k+1} - v'_k) = l ldot for every taut link;
      the link tension at t+h is T_k = 2 mu_k l / h.
 Drag is velocity-dependent; step 3 evaluates it at an explicit velocity estimate, which keeps
-the scheme explicit (aerodynamic damping rates are ~1 s^-1, so h * rate ~ 0.02).
+the scheme explicit (aerodynamic damping rates are ~1 s^-1, so h * rate ~ 0.02). Steps 1-4 and
+the force model run as compiled kernels (:mod:`refuel_drogue_node.hose_kernels`) around one
+wind-field sample per substep.
 
 Slack links: a hose cannot push. A link whose multiplier comes out compressive is released from
 its constraint (active-set pass, repeated until consistent), so it may shorten; a released link
@@ -77,8 +80,8 @@ from refuel_core.frames import dcm_body_to_ned, ned_to_tanker, tanker_to_ned
 from refuel_core.records import AircraftState, DrogueState
 from refuel_core.tanker import TankerTrack
 from refuel_core.wind import CompositeWind, WindSource
-from scipy.linalg import lapack
 
+from refuel_drogue_node import hose_kernels
 from refuel_drogue_node.bow_wave import BowWave, receiver_state_is_valid
 from refuel_drogue_node.capture import (
     CaptureDetector,
@@ -198,33 +201,6 @@ def _rowdot(a: FloatArray, b: FloatArray) -> FloatArray:
     return np.add.reduce(a * b, axis=1)
 
 
-def _solve_tridiagonal(
-    sub: FloatArray, diag: FloatArray, sup: FloatArray, rhs: FloatArray
-) -> FloatArray | None:
-    """Solve a tridiagonal system (LAPACK gtsv, partial pivoting); None if singular/non-finite."""
-    if not (np.isfinite(diag).all() and np.isfinite(rhs).all()):
-        return None
-    _, _, _, x, info = lapack.dgtsv(sub, diag, sup, rhs)
-    if info != 0:
-        return None
-    return np.asarray(x, dtype=np.float64)
-
-
-def _mask_system(
-    active: BoolArray, sub: FloatArray, diag: FloatArray, sup: FloatArray, rhs: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Replace the rows and columns of inactive links by the identity (their multiplier is 0)."""
-    if active.all():
-        return sub, diag, sup, rhs
-    pair = active[1:] & active[:-1]
-    return (
-        np.where(pair, sub, 0.0),
-        np.where(active, diag, 1.0),
-        np.where(pair, sup, 0.0),
-        np.where(active, rhs, 0.0),
-    )
-
-
 class HoseDrogue:
     """Lumped-mass hose-drogue flying behind a tanker in a :class:`WindSource`.
 
@@ -300,6 +276,7 @@ class HoseDrogue:
         #: Substeps whose solve failed; the hose was carried rigidly with the tanker instead.
         self.numerical_faults = 0
         self._update_masses()
+        hose_kernels.compile_kernels()
 
     # ------------------------------------------------------------------ properties
     @property
@@ -400,25 +377,20 @@ class HoseDrogue:
         self._weight_n = self._m[:, None] * _GRAVITY_NED
 
     def _aero_forces(self, x: FloatArray, v: FloatArray, wind_nodes: FloatArray) -> FloatArray:
-        """External forces (N+1, 3) [N]: gravity, hose drag split to link ends, drogue drag."""
-        u = wind_nodes - v
-        u_link = 0.5 * (u[1:] + u[:-1])
-        d = x[1:] - x[:-1]
-        e = d / np.sqrt(_rowdot(d, d))[:, None]
-        ut = _rowdot(u_link, e)
-        un_vec = u_link - ut[:, None] * e
-        un = np.sqrt(_rowdot(un_vec, un_vec))
-        # Drag areas use the segment's own length l (a slack segment still presents all of it).
-        link = self._l
-        drag = ((self._kn_per_m * link) * un)[:, None] * un_vec + (
-            (self._kt_per_m * link) * np.abs(ut) * ut
-        )[:, None] * e
-        forces = self._weight_n.copy()
-        half = 0.5 * drag
-        forces[:-1] += half
-        forces[1:] += half
-        u_d = u[-1]
-        forces[-1] += self._kd * math.sqrt(float(u_d @ u_d)) * u_d
+        """External forces (N+1, 3) [N]: gravity, hose drag split to link ends, drogue drag
+        (:func:`refuel_drogue_node.hose_kernels.aero_forces`; drag areas use the segment's own
+        length l, a slack segment still presents all of it)."""
+        forces = np.empty((self.n_links + 1, 3))
+        hose_kernels.aero_forces(
+            np.ascontiguousarray(x, dtype=np.float64),
+            np.ascontiguousarray(v, dtype=np.float64),
+            np.ascontiguousarray(wind_nodes, dtype=np.float64),
+            self._weight_n,
+            self._kn_per_m * self._l,
+            self._kt_per_m * self._l,
+            self._kd,
+            forces,
+        )
         return forces
 
     def external_forces_n(
@@ -555,9 +527,13 @@ class HoseDrogue:
         sup = w[1:-1] * cos
         diag = -(w[:-1] + w[1:])
         diag = np.where(diag == 0.0, 1.0, diag)
-        sub, diag, sup, rhs = _mask_system(active, sub, diag, sup, rhs)
-        sol = _solve_tridiagonal(sub, diag, sup, rhs[:, None])
-        return None if sol is None else sol[:, 0]
+        sub, sup = np.ascontiguousarray(sub), np.ascontiguousarray(sup)
+        hose_kernels.mask_inactive(active, sub, diag, sup, rhs)
+        if not (np.isfinite(diag).all() and np.isfinite(rhs).all()):
+            return None
+        if not hose_kernels.solve_tridiagonal(sub, diag, sup, rhs):
+            return None
+        return rhs
 
     def force_residual_n(
         self, x: FloatArray, v: FloatArray, wind_nodes: FloatArray | None = None
@@ -865,163 +841,76 @@ class HoseDrogue:
         self._wind_nodes = np.zeros_like(self._x) if wind is None else wind
         self._forces = self._aero_forces(self._x, self._v, self._wind_nodes)
 
-    def _shake(
-        self,
-        x_pred: FloatArray,
-        d_old: FloatArray,
-        l_new: float,
-        active: BoolArray,
-        lam_start: FloatArray,
-    ) -> tuple[FloatArray, FloatArray] | None:
-        """Newton-SHAKE: correct ``x_pred`` along the old link directions until every active link
-        has length ``l_new``. ``x_pred`` already holds the correction of the multipliers
-        ``lam_start`` (N,). Returns (positions, accumulated multipliers) or None.
-
-        Row k of the linearised system (link k between masses k and k+1, D = current link,
-        d = link at the start of the step): w_k (D_k.d_{k-1}) lam_{k-1}
-        - (w_k + w_{k+1}) (D_k.d_k) lam_k + w_{k+1} (D_k.d_{k+1}) lam_{k+1} = -(|D_k|^2 - l^2) / 2.
-        """
-        cfg = self.params.integrator
-        w = self._w
-        w_mid = w[1:-1]
-        w_sum = w[:-1] + w[1:]
-        w_up = w[:-1, None]
-        w_lo = w[1:, None]
-        d_lo, d_hi = d_old[:-1], d_old[1:]
-        all_active = bool(active.all())
-        x = x_pred.copy()
-        lam_total = lam_start.copy()
-        l2 = l_new * l_new
-        tol = cfg.shake_tolerance * l2
-        for _ in range(cfg.shake_max_iterations):
-            dd = x[1:] - x[:-1]
-            g = _rowdot(dd, dd) - l2
-            if not all_active:
-                g = np.where(active, g, 0.0)
-            if np.abs(g).max() < tol:
-                return x, lam_total
-            diag = -w_sum * _rowdot(dd, d_old)
-            sub = w_mid * _rowdot(dd[1:], d_lo)
-            sup = w_mid * _rowdot(dd[:-1], d_hi)
-            rhs = -0.5 * g
-            if not all_active:
-                sub, diag, sup, rhs = _mask_system(active, sub, diag, sup, rhs)
-            _, _, _, lam, info = lapack.dgtsv(sub, diag, sup, rhs, 1, 1, 1, 1)
-            if info != 0:
-                return None
-            push = lam[:, None] * d_old
-            x[:-1] += w_up * push
-            x[1:] -= w_lo * push
-            lam_total += lam
-        return None
-
     def _project_velocities(
         self, x: FloatArray, v: FloatArray, l_new: float, ldot: float, active: BoolArray, h: float
     ) -> tuple[FloatArray, FloatArray] | None:
         """Project ``v`` so that every active link's length rate is ``ldot``; returns the
-        velocities and the tensions 2 mu l / h (N,) [N] (meaningful when ``h`` is the step).
-
-        Row k (symmetric tridiagonal in mu): w_k (d_k.d_{k-1}) mu_{k-1} - (w_k + w_{k+1}) |d_k|^2
-        mu_k + w_{k+1} (d_k.d_{k+1}) mu_{k+1} = l ldot - d_k.(v_{k+1} - v_k).
-        """
-        w = self._w
-        d = x[1:] - x[:-1]
-        dv = v[1:] - v[:-1]
-        rhs = l_new * ldot - _rowdot(d, dv)
-        len2 = _rowdot(d, d)
-        diag = -(w[:-1] + w[1:]) * len2
-        cross = w[1:-1] * _rowdot(d[1:], d[:-1])
-        sub, sup = cross, cross.copy()
-        if not active.all():
-            sub, diag, sup, rhs = _mask_system(active, sub, diag, sup, rhs)
-        _, _, _, mu, info = lapack.dgtsv(sub, diag, sup, rhs, 1, 1, 1, 1)
-        if info != 0:
+        velocities and the tensions 2 mu l / h (N,) [N] (meaningful when ``h`` is the step);
+        see :func:`refuel_drogue_node.hose_kernels.project_velocities`."""
+        v_new = np.empty((self.n_links + 1, 3))
+        tension = np.empty(self.n_links)
+        if not hose_kernels.project_velocities(
+            np.ascontiguousarray(x, dtype=np.float64),
+            np.ascontiguousarray(v, dtype=np.float64),
+            self._w, l_new, ldot, active, h, v_new, tension,
+        ):
             return None
-        push = mu[:, None] * d
-        v_new = v.copy()
-        v_new[:-1] += w[:-1, None] * push
-        v_new[1:] -= w[1:, None] * push
-        tension = (2.0 / h) * mu * np.sqrt(len2)
         return v_new, tension
 
     def _substep(self, h: float, t_next: float) -> bool:
-        """One RATTLE substep to ``t_next``; False (state untouched) if the solve fails."""
-        x, v, w = self._x, self._v, self._w
+        """One RATTLE substep to ``t_next``; False (state untouched) if the solve fails.
+
+        The position half (:func:`~refuel_drogue_node.hose_kernels.rattle_positions`: the
+        previous tensions warm-start SHAKE's multipliers, lambda = T h^2 / (2 |d|), so it only
+        corrects their change over the step; slack links carry no tension) and the velocity half
+        (:func:`~refuel_drogue_node.hose_kernels.rattle_velocities`: drag at t+h from the
+        velocity estimate v_half + (v_half - v), exact for steady motion so equilibrium stays a
+        fixed point, second-order accurate otherwise; the same forces start the next substep, so
+        the field and the drag are evaluated once per substep) around one wind sample."""
+        cfg = self.params.integrator
+        n = self.n_links
         ldot = self._reel_rate(h, t_next)
         l_new = self._l + ldot * h
-        v_tanker = self._v_tanker
-        x_pred = x + h * v + (0.5 * h * h) * (w[:, None] * self._forces)
-        x_pred[0] = self.attach_point_ned_m(t_next)
-        probe_vel = v_tanker
-        if self._engaged:
-            x_pred[-1], probe_vel = self._probe_target(t_next)
-        d_old = x[1:] - x[:-1]
-        len2_old = _rowdot(d_old, d_old)
-        active = self._active | (len2_old >= (self._l * self._l) * (1.0 - self._taut_tol))
-        # Warm start: the previous tensions as first multipliers (lambda = T h^2 / (2 |d|)), so
-        # SHAKE only corrects their change over the step (two Newton solves instead of three).
-        # (Slack links carry no tension, so their warm multiplier is already zero.)
-        lam_warm = self._tension * (0.5 * h * h) / np.sqrt(len2_old)
-        push = lam_warm[:, None] * d_old
-        x_pred[:-1] += w[:-1, None] * push
-        x_pred[1:] -= w[1:, None] * push
-        solved = None
-        for _ in range(SLACK_MAX_PASSES):
-            solved = self._shake(x_pred, d_old, l_new, active, lam_warm)
-            if solved is None:
-                return False
-            x_new, lam = solved
-            compressed = active & (lam < 0.0)
-            if active.all() and not compressed.any():
-                break
-            dd = x_new[1:] - x_new[:-1]
-            stretched = ~active & (_rowdot(dd, dd) > l_new * l_new)
-            if not compressed.any() and not stretched.any():
-                break
-            active = (active & ~compressed) | stretched
-            # Next pass from the prediction without the released links' warm multipliers.
-            undo = np.where(compressed, lam_warm, 0.0)[:, None] * d_old
-            x_pred[:-1] -= w[:-1, None] * undo
-            x_pred[1:] += w[1:, None] * undo
-            lam_warm = np.where(compressed, 0.0, lam_warm)
-        if solved is None:
+        engaged = self._engaged
+        if engaged:
+            probe_pos, probe_vel = self._probe_target(t_next)
+        else:
+            probe_pos, probe_vel = self._v_tanker, self._v_tanker
+        x_new = np.empty((n + 1, 3))
+        active = np.empty(n, dtype=np.bool_)
+        if not hose_kernels.rattle_positions(
+            self._x, self._v, self._forces, self._w, self._tension, self._active, h,
+            self.attach_point_ned_m(t_next), engaged, probe_pos, self._l, l_new,
+            self._taut_tol, cfg.shake_tolerance, cfg.shake_max_iterations, SLACK_MAX_PASSES,
+            x_new, active,
+        ):
             return False
-        x_new = solved[0]
+        # (x_new is finite: the wind field refuses non-finite points.)
         wind_new = self._sample_wind(x_new, t_next)
         if wind_new is None:
             return False
-        v_half = (x_new - x) * (1.0 / h)
-        v_half[0] = v_tanker
-        if self._engaged:
-            v_half[-1] = probe_vel
         # Masses follow the reel before the second half-kick (rho_l * l per link).
         l_old = self._l
         if ldot != 0.0:
             self._l = l_new
             self._update_masses()
-        # Drag at t+h from the velocity estimate v_half + (v_half - v): exact for steady motion
-        # (equilibrium stays a fixed point) and second-order accurate otherwise. The same forces
-        # start the next substep, so the field and the drag are evaluated once per substep.
-        forces_new = self._aero_forces(x_new, 2.0 * v_half - v, wind_new)
-        v_unc = v_half + (0.5 * h) * (w[:, None] * forces_new)
-        v_unc[0] = v_tanker
-        if self._engaged:
-            v_unc[-1] = probe_vel
-        projected = self._project_velocities(x_new, v_unc, l_new, ldot, active, h)
-        # (x_new is finite: the wind field refuses non-finite points.)
-        if projected is None or not np.isfinite(projected[0]).all():
+        forces_new = np.empty((n + 1, 3))
+        v_new = np.empty((n + 1, 3))
+        tension = np.empty(n)
+        if not hose_kernels.rattle_velocities(
+            self._x, x_new, self._v, wind_new, self._weight_n, self._w,
+            self._kn_per_m * self._l, self._kt_per_m * self._l, self._kd, h, self._v_tanker,
+            engaged, probe_vel, l_new, ldot, active, forces_new, v_new, tension,
+        ):
             if ldot != 0.0:
                 self._l = l_old
                 self._update_masses()
             return False
-        v_new, tension = projected
         self._x, self._v = x_new, v_new
         self._t = t_next
         self._ldot = ldot
         self._active = active
-        self._tension = np.maximum(tension, 0.0)
-        if not active.all():
-            self._tension[~active] = 0.0
+        self._tension = tension
         self._wind_nodes = wind_new
         self._forces = forces_new
         return True
