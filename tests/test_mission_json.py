@@ -132,3 +132,29 @@ def test_the_main_job_is_the_whole_mission() -> None:
     assert args.scenario == "full" and args.json is False
     assert load_scenario(args.scenario).phase is MissionPhase.FULL
     assert load_scenario("default").phase is MissionPhase.DOCKING
+
+
+def test_mission_writes_the_approach_and_timeline_plots(docked: tuple[dict[str, Any], Path]) -> None:
+    from refuel_core.records import Mode
+    from refuel_evaluation.mission_picture import picture_from_bag
+
+    summary, bag = docked
+    for name in ("run.png", "approach.png", "timeline.png"):
+        assert (bag / name).stat().st_size > 10_000, name
+    picture = picture_from_bag(bag)
+    trace = trace_from_bag(bag)
+    # The picture's frame is the tanker's, about its reference point: differences of its points
+    # are the docking errors the metrics read from the same bag.
+    assert picture.t_s.shape == trace.t_s.shape
+    rel = picture.probe_m - picture.drogue_m
+    assert abs(rel - trace.rel_tanker_m).max() < 1e-6
+    # The hose ends in the drogue; the tanker's reference point is ahead of and above it.
+    assert abs(picture.hose_m[:, -1, :] - picture.drogue_m).max() < 1e-6
+    assert (picture.drogue_m[:, 0] < 0.0).all() and (picture.drogue_m[:, 2] < 0.0).all()
+    # A docking-phase run that docked: DOCKING, then CONTACT at the crossing, no breakaway.
+    assert [s.mode for s in picture.modes] == [Mode.DOCKING, Mode.CONTACT]
+    assert summary["success"] is True and picture.contact
+    assert picture.crossing_t_s == pytest.approx(trace.crossing_t_s)
+    assert picture.modes[1].t0_s >= picture.crossing_t_s
+    assert not picture.breakaway_reason and math.isnan(picture.breakaway_t_s)
+    assert len(picture.throttle) == len(picture.command_t_s) > 0

@@ -263,7 +263,7 @@ def compute_metrics(
     )
 
 
-def _run_of(bag: Bag) -> int | None:
+def run_of_bag(bag: Bag) -> int | None:
     """The run identity of the bag's own graph: the one its sim stamped on most receiver states
     (None for a bag without /receiver/state or from before run identities)."""
     if "/receiver/state" not in bag.topics:
@@ -289,7 +289,7 @@ def trace_from_bag(path: str | Path, tanker_track_rad: float | None = None) -> R
     with open_bag(path) as bag:
         topics = ["/receiver/state", "/drogue/state", "/receiver/actuator_cmd", "/refuel/event",
                   "/tanker/odom"]
-        run_id = _run_of(bag)
+        run_id = run_of_bag(bag)
         for m in bag.messages(topics=[t for t in topics if t in bag.topics]):
             msg = m.message
             if run_id is not None and getattr(msg, "run_id", run_id) != run_id:

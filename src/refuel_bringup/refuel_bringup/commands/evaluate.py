@@ -1,14 +1,15 @@
 """``refuel evaluate BAG [BAG ...] [--partial] [--plot] [--json]``: docking metrics from bags.
 
 Reads each bag (as `refuel mission` or `refuel launch` recorded it), computes the DESIGN §5
-metrics over the docking phase and prints them; ``--plot`` writes ``run.png`` into each bag
-folder. ``--json`` prints one line per bag: the object ``refuel mission --json`` prints and
-writes as ``summary.json`` (:func:`refuel_evaluation.metrics.run_summary`: ``success``,
-``success_paper_rule``, ``miss_distance_m``, both closure speeds, ``rmse_m`` and
-``rmse_full_phase_m``, ...), computed from the bag's messages alone, with its refused inputs
-(``rejected_inputs``) and the bag's integrity (``partial``, ``integrity``,
-``integrity_reason``, ``repair``). How the run ended is not in its messages: ``interrupted`` is
-what the folder's ``summary.json`` says when `refuel mission` wrote one, null otherwise.
+metrics over the docking phase and prints them; ``--plot`` writes ``run.png``,
+``approach.png`` and ``timeline.png`` into each bag folder. ``--json`` prints one line per
+bag: the object ``refuel mission --json`` prints and writes as ``summary.json``
+(:func:`refuel_evaluation.metrics.run_summary`: ``success``, ``success_paper_rule``,
+``miss_distance_m``, both closure speeds, ``rmse_m`` and ``rmse_full_phase_m``, ...),
+computed from the bag's messages alone, with its refused inputs (``rejected_inputs``) and the
+bag's integrity (``partial``, ``integrity``, ``integrity_reason``, ``repair``). How the run
+ended is not in its messages: ``interrupted`` is what the folder's ``summary.json`` says when
+`refuel mission` wrote one, null otherwise.
 
 Only a *complete* bag holds a whole run. A partial one (``incomplete``: its recorder never
 closed it; ``repaired``: ``refuel bag repair`` rebuilt it from what was left) would be scored as
@@ -36,6 +37,7 @@ from typing import TYPE_CHECKING, Any
 from refuel_bringup.cli_errors import EXIT_FAILURE, CliError
 
 if TYPE_CHECKING:
+    from refuel_core.scenario import ScenarioParams
     from refuel_recording.bag_reader import BagIntegrity
 
 #: Exit status when a bag was refused because it is partial (and no bag failed outright).
@@ -100,6 +102,26 @@ def _interrupted_of(bag: Path) -> bool | None:
     return value if isinstance(value, bool) else None
 
 
+def _scenario_of(bag: Path) -> ScenarioParams | None:
+    """The scenario ``summary.json`` names with its seed, when it is an embedded one (for the
+    vortex cores of the approach plot); None otherwise."""
+    from refuel_core.params import ParameterError
+    from refuel_core.scenarios import embedded_scenarios, load_scenario
+
+    try:
+        summary = json.loads((bag / "summary.json").read_text())
+        name, seed = summary.get("scenario"), summary.get("seed")
+    except (OSError, ValueError, AttributeError):
+        return None
+    if not isinstance(name, str) or name not in embedded_scenarios():
+        return None
+    overrides = (f"seed:={seed}",) if isinstance(seed, int) else ()
+    try:
+        return load_scenario(name, overrides)
+    except (ParameterError, ValueError):
+        return None
+
+
 def _evaluate_one(bag: Path, args: argparse.Namespace) -> None:
     from refuel_evaluation.metrics import (
         closure_normal_from_bag,
@@ -110,7 +132,7 @@ def _evaluate_one(bag: Path, args: argparse.Namespace) -> None:
         run_summary,
         trace_from_bag,
     )
-    from refuel_evaluation.plots import plot_run
+    from refuel_evaluation.plots import plot_mission_bag, plot_run
     from refuel_recording.bag_reader import bag_integrity
 
     integrity = bag_integrity(bag)
@@ -143,7 +165,9 @@ def _evaluate_one(bag: Path, args: argparse.Namespace) -> None:
         print(format_metrics(metrics))
     if args.plot:
         plot = plot_run(trace, metrics, bag / "run.png", bag.name)
-        print(f"plot: {plot}", file=sys.stderr if args.json else sys.stdout)
+        approach, timeline = plot_mission_bag(bag, bag.name, _scenario_of(bag))
+        print(f"plots: {plot}, {approach.name}, {timeline.name}",
+              file=sys.stderr if args.json else sys.stdout)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -203,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
         run_summary,
         trace_from_bag,
     )
-    from refuel_evaluation.plots import plot_run
+    from refuel_evaluation.plots import plot_mission_bag, plot_run
     from refuel_mission.registry import ControllerError, docking_source
 
     from refuel_bringup.orchestration import LaunchError, ProcessManager
@@ -259,12 +259,9 @@ def run(args: argparse.Namespace) -> int:
     metrics = compute_metrics(trace)
     closure_normal = closure_normal_from_bag(bag) if metrics.crossed else math.nan
     print(_with_both_closures(format_metrics(metrics), metrics.crossed, closure_normal), file=text)
-    plot = plot_run(
-        trace,
-        metrics,
-        bag / "run.png",
-        f"{scenario.name} seed {scenario.seed} {scenario.docking_controller}",
-    )
+    title = f"{scenario.name} seed {scenario.seed} {scenario.docking_controller}"
+    plot = plot_run(trace, metrics, bag / "run.png", title)
+    approach, timeline = plot_mission_bag(bag, title, scenario)
     rejections = rejections_from_bag(bag)
     print(_format_rejections(rejections), file=text)
     summary = {
@@ -274,7 +271,8 @@ def run(args: argparse.Namespace) -> int:
         "rejected_inputs": rejections,
     }
     _write_summary(bag, summary)
-    print(f"bag: {bag}  (refuel bag info {bag}); plot: {plot}", file=text, flush=True)
+    print(f"bag: {bag}  (refuel bag info {bag}); plots: {plot}, {approach.name}, "
+          f"{timeline.name}", file=text, flush=True)
     if args.json:
         print(json.dumps(_json_safe(summary)), flush=True)
     return 0
