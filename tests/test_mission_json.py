@@ -134,7 +134,9 @@ def test_the_main_job_is_the_whole_mission() -> None:
     assert load_scenario("default").phase is MissionPhase.DOCKING
 
 
-def test_mission_writes_the_approach_and_timeline_plots(docked: tuple[dict[str, Any], Path]) -> None:
+def test_mission_writes_the_approach_and_timeline_plots(
+    docked: tuple[dict[str, Any], Path],
+) -> None:
     from refuel_core.records import Mode
     from refuel_evaluation.mission_picture import picture_from_bag
 
