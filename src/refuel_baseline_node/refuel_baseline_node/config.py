@@ -38,8 +38,10 @@ from refuel_baseline_node.pid import PidController, PidParams
 NODE_NAME = "baseline_node"
 #: Default look-ahead of the predicted drogue a baseline tracks [s]: half a second, about the
 #: phase lag of the baselines' outer position loops at the hose's 0.3-0.5 Hz whipping
-#: (position bandwidths 0.4-0.9 rad/s, config/baseline_node.yaml). Not tuned: the report says
-#: so (refuel_evaluation.paper).
+#: (position bandwidths 0.4-0.9 rad/s, config/baseline_node.yaml). Not the tuned value: on
+#: tuning seeds 1000-1005 every lead above 0 raised the shipped gains' cost
+#: (experiments/baselines/fair_lead.py, results/fair_lead.md); 0.5 s keeps the predictor in
+#: play, and the report says so (refuel_evaluation.paper).
 DEFAULT_DROGUE_LEAD_S = 0.5
 #: Longest look-ahead [s]: the AMPC's horizon (20 steps of 0.1 s, paper Table 1).
 MAX_DROGUE_LEAD_S = 2.0

@@ -44,6 +44,7 @@ from refuel_core.scenario import ScenarioParams
 from refuel_mission.inprocess import run_mission
 from refuel_mission.registry import VARIANTS, base_name, make_controller
 
+from refuel_baseline_node.config import DEFAULT_DROGUE_LEAD_S
 from refuel_evaluation.campaign import (
     FULL_CHAIN_NAME,
     CampaignSummary,
@@ -200,9 +201,12 @@ TUNING_BUDGETS = {
     "ndi": "gains and bandwidths: the same (1+4)-ES, 32 evaluations, seeds 1000-1005",
     "ampc": "weights, closure, predictor, wave-off: many hand-run studies over two weeks "
             "(experiments/ampc/README.md), on seeds 0-99 as well as tuning seeds 1000+",
-    "fair": "the fair baselines reuse the gains above unchanged and a 0.5 s look-ahead that was "
-            "not tuned (refuel_baseline_node.config.DEFAULT_DROGUE_LEAD_S): their tuning "
-            "budget on the new information is zero",
+    "fair": "the fair baselines reuse the gains above unchanged; their look-ahead had a 7-point "
+            "grid (0-2 s) on the same tuning seeds 1000-1005 with the gain tuning's cost "
+            "(experiments/baselines/fair_lead.py, results/fair_lead.md): every lead above 0 "
+            "raised the cost of all three, lead 0 (the drogue as measured, in this world) was "
+            "best; the rows fly 0.5 s anyway so that the predictor is in play. Gains and "
+            "look-ahead were not tuned jointly",
 }
 
 
@@ -465,7 +469,8 @@ TABLE2_REASONS = {
     "fuzzy_pid": "The paper's fuzzy rules (its reference [1]) are not published; ours schedule "
                  "the PID gains with scikit-fuzzy and were tuned with the PID's budget.",
     "ndi": "Our NDI inverts the receiver's own NumPy 6-DOF model (the plant's parameter "
-           "source), so its model mismatch is the wake and turbulence only.",
+           "source), so it lacks the aerodynamic model mismatch the paper blames for its "
+           "NDI's oscillations; what it does not model is the wake and the turbulence.",
     FULL_CHAIN_NAME: "Our AMPC has ingredients the paper does not describe (drogue predictor, "
                      "wave-off, relinearisation along the horizon, bank feedforward; see the "
                      "ablations). Our metrics are taken over the docking phase of the whole "
@@ -513,7 +518,8 @@ def table2_markdown(report: PaperReport) -> str:
             paper_dock = (f"> {paper.docking_time_s:.0f} (diverged)" if paper.docking_diverged
                           else f"{paper.docking_time_s}")
             dock = f"{_f(s.time_to_dock_s, '{:.1f}')} / {paper_dock}"
-            note = (f"Y RMSE {_versus(s.rmse_y_m, paper.rmse_y_m)}, Z "
+            note = (f"RMSE X {_versus(s.rmse_x_m, paper.rmse_x_m)}, Y "
+                    f"{_versus(s.rmse_y_m, paper.rmse_y_m)}, Z "
                     f"{_versus(s.rmse_z_m, paper.rmse_z_m)} than the paper's. "
                     + TABLE2_REASONS.get(name, ""))
         full = f"{_f(s.rmse_full_x_m)}/{_f(s.rmse_full_y_m)}/{_f(s.rmse_full_z_m)}"
@@ -617,6 +623,21 @@ def table3_markdown(report: PaperReport) -> str:
             f"({_ci((low, high))}, {s.runs} runs)."
         )
     return "\n".join(lines)
+
+
+def fair_lead_s(name: str) -> float:
+    """The look-ahead [s] the fair variant ``name`` flies (its own, else the baselines')."""
+    return float(dict(VARIANTS[name].parameters).get("drogue_lead_s", DEFAULT_DROGUE_LEAD_S))
+
+
+def projected_s(report: PaperReport, runs: int, side_runs: int, workers: int) -> float:
+    """Wall time [s] a report of ``runs`` (Tables 2 and 3) and ``side_runs`` (fair baselines,
+    ablations) per controller would take on ``workers`` processes at this report's mean
+    per-run costs (crosswind left out: six runs)."""
+    groups = {e.name: e.group for e in report.config.entries}
+    total = sum(t * (runs if groups[n] is ReportGroup.PAPER else side_runs)
+                for n, t in report.run_s.items())
+    return total / workers
 
 
 def _group_table(report: PaperReport, names: Sequence[str], reference: str | None) -> str:
@@ -729,7 +750,11 @@ def report_markdown(report: PaperReport, figures: dict[str, str]) -> str:
         f"Flown in {report.wall_s / 60:.1f} min on {c.workers} worker(s) ({total_runs} "
         f"campaign runs and {len(report.crosswind)} crosswind runs, {per_run:.2f} s of wall time "
         "per run overall). Mean wall time of one run in its worker [s]: "
-        + ", ".join(f"`{n}` {t:.2f}" for n, t in report.run_s.items()) + ".",
+        + ", ".join(f"`{n}` {t:.2f}" for n, t in report.run_s.items()) + f". At these costs "
+        f"a report of {DEFAULT_RUNS} runs ({DEFAULT_ABLATION_RUNS} per fair baseline and "
+        f"ablation) would take about "
+        f"{projected_s(report, DEFAULT_RUNS, DEFAULT_ABLATION_RUNS, c.workers) / 60:.0f} min "
+        f"on {c.workers} worker(s).",
         "",
         "Columns give **ours / the paper's**. Small campaigns have wide intervals: read the "
         "Wilson 95 % intervals before the rates.",
@@ -759,8 +784,9 @@ def report_markdown(report: PaperReport, figures: dict[str, str]) -> str:
             "drogue filter (on a measured drogue; the truth here) and a drogue predictor. The "
             "`*_fair` rows fly each baseline on that same estimate "
             "(`drogue_estimate: filtered_predicted`: the AMPC's filter and predictor, the drogue "
-            "predicted 0.5 s ahead). The first rows are the baselines as the paper describes "
-            "them.",
+            "tracked where it is predicted to be "
+            + ", ".join(f"{n} {fair_lead_s(n):g} s" for n in fair) + " ahead). The first rows "
+            "are the baselines as the paper describes them.",
             "",
             _group_table(report, [*paper_baselines, *fair], None),
             "",
@@ -984,6 +1010,8 @@ __all__ = [
     "ReportEntry",
     "ReportGroup",
     "extra_figures",
+    "fair_lead_s",
+    "projected_s",
     "read_training_logs",
     "report_json",
     "report_markdown",

@@ -11,12 +11,16 @@ import pytest
 from refuel_ampc_node.controller import AmpcController
 from refuel_ampc_node.drogue_estimate import AmpcDrogueEstimate
 from refuel_baseline_node.drogue_estimate import EstimatedDrogueController
+from refuel_core.params import ParameterError
 from refuel_core.records import AircraftState, ControlOutput, DrogueState
 from refuel_core.scenario import ScenarioParams
 from refuel_core.scenarios import load_scenario
 from refuel_mission.inprocess import run_docking
 from refuel_mission.registry import (
     VARIANTS,
+    ControllerError,
+    ControllerVariant,
+    build_variant,
     controller_source,
     make_controller,
     node_parameters,
@@ -125,3 +129,16 @@ def test_a_fair_baseline_tracks_the_ampcs_predicted_drogue(scenario: ScenarioPar
     assert np.max(offset) < 2.0  # half a second ahead of a drogue that moves < 1 m/s
     raw = make_controller("pid", scenario)
     assert not isinstance(raw, EstimatedDrogueController)  # the default is unchanged
+
+
+def test_a_study_builds_its_own_variant(scenario: ScenarioParams) -> None:
+    lead = ControllerVariant("ndi_lead", "ndi", (("drogue_estimate", "filtered_predicted"),
+                                                  ("drogue_lead_s", 1.0)), "a study's")
+    built = build_variant(lead, scenario)
+    assert isinstance(built, EstimatedDrogueController) and built.name == "ndi"
+    assert isinstance(built.estimator, AmpcDrogueEstimate) and built.estimator.lead_s == 1.0
+    with pytest.raises(ControllerError, match="sac"):
+        build_variant(ControllerVariant("x", "sac", (), ""), scenario)
+    with pytest.raises(ParameterError) as err:
+        build_variant(ControllerVariant("y", "ampc", (("ltv_points", 99),), ""), scenario)
+    assert err.value.name == "ltv_points"

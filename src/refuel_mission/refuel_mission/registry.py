@@ -210,41 +210,65 @@ def _overrides(pairs: tuple[tuple[str, Any], ...]) -> list[str]:
     return [f"{key}:={_override_value(value)}" for key, value in pairs]
 
 
-def _ampc_params(scenario: ScenarioParams, name: str = AMPC_NAME) -> AmpcParams:
-    """The AMPC's parameters for ``scenario`` (``name``: the AMPC or one of its variants)."""
+def _ampc_params(scenario: ScenarioParams,
+                 extra: tuple[tuple[str, Any], ...] = ()) -> AmpcParams:
+    """The AMPC's parameters for ``scenario``, ``extra`` (name, value) pairs on top."""
     return load_params(
         AmpcParams,
         AMPC_NODE,
         params_file=node_config_file("refuel_ampc_node", AMPC_NODE),
-        overrides=_overrides(node_parameters(name, scenario)),
+        overrides=_overrides((*node_parameters(AMPC_NAME, scenario), *extra)),
     )
 
 
-def _ampc_factory(name: str) -> ControllerFactory:
+def _build_baseline(base: str, scenario: ScenarioParams,
+                    extra: tuple[tuple[str, Any], ...] = ()) -> Controller:
+    """The baseline ``base`` for ``scenario``, ``extra`` pairs on top; with ``drogue_estimate:
+    filtered_predicted`` it flies on the drogue estimate of the AMPC this scenario would fly
+    (the shipped AMPC's filter and predictor, :class:`AmpcDrogueEstimate`)."""
+    params = load_params(
+        BaselineNodeParams,
+        BASELINE_NODE,
+        params_file=node_config_file("refuel_baseline_node", BASELINE_NODE),
+        overrides=_overrides((*node_parameters(base, scenario), *extra)),
+    )
+    estimator = None
+    if params.drogue_estimate is DrogueEstimate.FILTERED_PREDICTED:
+        estimator = AmpcDrogueEstimate(
+            _ampc_params(scenario), scenario.tanker().velocity_ned_mps, params.drogue_lead_s
+        )
+    return build_controller(params, estimator=estimator)
+
+
+def build_variant(variant: ControllerVariant, scenario: ScenarioParams) -> Controller:
+    """A fresh controller of ``variant`` (a built-in docking controller with its parameters on
+    top of what ``scenario`` sets) for ``scenario``: the named :data:`VARIANTS`, or one made
+    for a study (for example another ``drogue_lead_s``).
+
+    Raises:
+        ControllerError: the base is not a built-in docking controller.
+        ParameterError: a parameter is unknown or out of its bounds (named).
+    """
+    if variant.base == AMPC_NAME:
+        return AmpcController(_ampc_params(scenario, variant.parameters))
+    if variant.base in BASELINE_NAMES:
+        return _build_baseline(variant.base, scenario, variant.parameters)
+    raise ControllerError(
+        f"variant {variant.name!r}: base {variant.base!r} is not a built-in docking controller "
+        f"({', '.join(CONTROLLER_NAMES)})"
+    )
+
+
+def _variant_factory(variant: ControllerVariant) -> ControllerFactory:
     def factory(scenario: ScenarioParams) -> Controller:
-        return AmpcController(_ampc_params(scenario, name))
+        return build_variant(variant, scenario)
 
     return factory
 
 
 def _baseline(name: str) -> ControllerFactory:
-    """Factory of the baseline ``name`` (or a variant of one): with ``drogue_estimate:
-    filtered_predicted`` it flies on the drogue estimate of the AMPC this scenario would fly
-    (the shipped AMPC's filter and predictor, :class:`AmpcDrogueEstimate`)."""
-
     def factory(scenario: ScenarioParams) -> Controller:
-        params = load_params(
-            BaselineNodeParams,
-            BASELINE_NODE,
-            params_file=node_config_file("refuel_baseline_node", BASELINE_NODE),
-            overrides=_overrides(node_parameters(name, scenario)),
-        )
-        estimator = None
-        if params.drogue_estimate is DrogueEstimate.FILTERED_PREDICTED:
-            estimator = AmpcDrogueEstimate(
-                _ampc_params(scenario), scenario.tanker().velocity_ned_mps, params.drogue_lead_s
-            )
-        return build_controller(params, estimator=estimator)
+        return _build_baseline(name, scenario)
 
     return factory
 
@@ -261,14 +285,13 @@ def _sac(scenario: ScenarioParams) -> Controller:
 
 #: Built-in factories by name.
 BUILTINS: dict[str, ControllerFactory] = {
-    AMPC_NAME: _ampc_factory(AMPC_NAME),
+    AMPC_NAME: lambda scenario: AmpcController(_ampc_params(scenario)),
     **{name: _baseline(name) for name in BASELINE_NAMES},
     RENDEZVOUS_NAME: _sac,
 }
 #: Factories of the built-in variants (each its base's factory with the variant's parameters).
 VARIANT_FACTORIES: dict[str, ControllerFactory] = {
-    name: _ampc_factory(name) if v.base == AMPC_NAME else _baseline(name)
-    for name, v in VARIANTS.items()
+    name: _variant_factory(v) for name, v in VARIANTS.items()
 }
 
 
@@ -455,6 +478,7 @@ __all__ = [
     "VARIANTS",
     "ControllerVariant",
     "base_name",
+    "build_variant",
     "variant_of",
     "RENDEZVOUS_NAME",
     "RESERVED_NAMES",

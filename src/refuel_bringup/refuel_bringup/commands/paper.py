@@ -59,7 +59,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from refuel_evaluation.paper import (
+        DEFAULT_ABLATION_RUNS,
+        DEFAULT_RUNS,
         PaperReportConfig,
+        projected_s,
         report_json,
         run_paper_report,
         write_report,
@@ -86,6 +89,10 @@ def run(args: argparse.Namespace) -> int:
     written = write_report(report, args.out)
     print(f"refuel paper: {report.wall_s / 60:.1f} min; written: "
           + ", ".join(str(p) for p in written), file=sys.stderr, flush=True)
+    projected = projected_s(report, DEFAULT_RUNS, DEFAULT_ABLATION_RUNS, config.workers)
+    print(f"refuel paper: at these per-run costs a default report ({DEFAULT_RUNS} runs, "
+          f"{DEFAULT_ABLATION_RUNS} per fair baseline and ablation) takes about "
+          f"{projected / 60:.0f} min on {config.workers} worker(s)", file=sys.stderr, flush=True)
     if args.json:
         print(json.dumps(report_json(report)), flush=True)
     else:
