@@ -50,9 +50,10 @@ RATES = (0.0, 0.01, 0.05, 0.20)
 SEEDS = {Profile.QUICK: 1, Profile.FULL: 100}
 #: Docking controller of the suite (the product's).
 CONTROLLER = "ampc"
-#: Simulated time limit of a run [s] (the AMPC docks the default scenario at about 11 s; the
-#: margin lets a perturbed approach dock late rather than time out).
-RUN_S = 18.0
+#: Simulated time limit of a run [s]: the default scenario's own (the AMPC docks it at about
+#: 11 s), so that a run counted as neither docked nor broken away is one the product itself
+#: would have let reach its time limit in DOCKING.
+RUN_S = 40.0
 #: Longest jitter delay [control periods] (1 to 3 periods: 20 to 60 ms at 50 Hz, up to the
 #: monitor's stale limit).
 MAX_JITTER_STEPS = 3
