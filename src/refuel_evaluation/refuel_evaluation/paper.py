@@ -474,7 +474,9 @@ TABLE2_REASONS = {
     FULL_CHAIN_NAME: "Our AMPC has ingredients the paper does not describe (drogue predictor, "
                      "wave-off, relinearisation along the horizon, bank feedforward; see the "
                      "ablations). Our metrics are taken over the docking phase of the whole "
-                     "mission, from the 10 m handover.",
+                     "mission, from the 10 m handover. Our X RMSE is against the planned "
+                     "closure profile, so where our AMPC holds at its alignment gate or waves "
+                     "off (the paper's does neither) the wait counts as X error.",
     "ampc": "Not in the paper: the AMPC alone over the docking phase, the ablations' "
             "reference.",
 }
@@ -804,7 +806,11 @@ def report_markdown(report: PaperReport, figures: dict[str, str]) -> str:
             "Each row is the shipped AMPC (`ampc`, docking phase from 10 m) with one ingredient "
             "switched off by a node parameter (registry variants, refuel_mission.registry."
             "VARIANTS); `ampc_paper` switches off every ingredient the paper does not describe. "
-            "The differences are against `ampc` on the same seeds.",
+            "The differences are against `ampc` on the same seeds. The shipped weights were "
+            "tuned with every ingredient on and are flown unchanged, so a row measures what "
+            "the ingredient is worth *to this tuning* (the Y/Z position weight of 64, for one, "
+            "was chosen for the relinearised horizon: config/ampc_node.yaml), not what a "
+            "controller designed without it could do.",
             "",
             _group_table(report, ([ref] if ref else []) + ablations, ref),
             "",
