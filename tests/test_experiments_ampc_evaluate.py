@@ -91,10 +91,12 @@ def test_a_slow_crossing_is_judged_along_the_tilted_plane_normal() -> None:
     the window) but fails: the capture plane leans about 12 degrees with the hose and the probe
     sinks relative to the drogue at the crossing, so the closure along the plane's normal, the
     one DESIGN §5 judges, is below 0.5 m/s. The record keeps both, and the plane-normal closure
-    is the translational one, -(relative velocity) . n, to within the plane's turn over a tick."""
+    is the translational one, -(relative velocity) . n, to within the plane's turn over a tick.
+    The probe, not latched, goes on past the plane, and the mode switch breaks away for it."""
     record = run_seed(load_scenario("paper", ()), load_ampc_params(), 4)
     m = record.result.metrics
-    assert not m.success and not m.breakaway and m.miss_distance_m <= CAPTURE_RADIUS_M
+    assert not m.success and m.miss_distance_m <= CAPTURE_RADIUS_M
+    assert m.breakaway_reason == "probe_past_drogue_plane"
     assert CLOSURE_SPEED_MIN_MPS <= m.closure_speed_mps <= CLOSURE_SPEED_MAX_MPS
     assert record.closure_normal_mps < CLOSURE_SPEED_MIN_MPS
     assert 5.0 < record.plane_tilt_deg < 40.0
@@ -149,11 +151,14 @@ def test_a_faster_engine_turns_a_too_fast_crossing_into_a_docking() -> None:
     in the last second, and the probe, following it up, closes along the tilted plane's normal
     at over 2 m/s): the throttle cannot slow the receiver through the engine's 1 s lag. The same
     run with a 0.3 s engine (plant and prediction model) docks: the failure is the receiver's
-    X authority, not the controller's aim (experiments/ampc/README.md, "What limits docking")."""
+    X authority, not the controller's aim (experiments/ampc/README.md, "What limits docking").
+    The mode switch's strike guard sees it coming and breaks away, but too late for the receiver
+    to avoid the crossing: the strike is still counted."""
     scenario, params = load_scenario("paper", ()), load_ampc_params()
     shipped = run_seed(scenario, params, 18)
     m = shipped.result.metrics
-    assert not m.success and not m.breakaway and m.miss_distance_m <= CAPTURE_RADIUS_M
+    assert not m.success and m.miss_distance_m <= CAPTURE_RADIUS_M
+    assert m.breakaway_reason == "closure_too_fast"
     assert shipped.closure_normal_mps > CLOSURE_SPEED_MAX_MPS
     fast = run_seed(scenario, params, 18, build_receiver(["propulsion.time_constant_s:=0.3"]))
     assert fast.result.metrics.success
