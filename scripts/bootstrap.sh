@@ -30,5 +30,6 @@ fi
 # refuel_sim_node/rigid_body_equations.py): without this the first node processes of a run would
 # each spend several seconds compiling at start-up. A no-op (under a second) once cached.
 .venv/bin/python -c "from refuel_sim_node.rigid_body_model import RigidBodyModel; RigidBodyModel()"
-# The same for the hose-drogue's RATTLE kernels (beside refuel_drogue_node/hose_kernels.py).
-.venv/bin/python -c "from refuel_drogue_node.hose_kernels import compile_kernels; compile_kernels()"
+# The same for the hose-drogue's RATTLE kernels and the wind field's (beside their modules).
+.venv/bin/python -c "from refuel_drogue_node.hose_kernels import compile_kernels; compile_kernels()
+from refuel_core.wind.kernels import compile_kernels as wind; wind()"

@@ -22,6 +22,15 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 
 
+def _all_finite(scalars: tuple[float, ...], *arrays: npt.ArrayLike) -> bool:
+    """True when every scalar and every element of ``arrays`` (any shapes) is finite: one
+    ``isfinite`` on one flat array, not one per field (the per-call overhead dominated); raises
+    ``TypeError`` for non-numeric content, as ``math.isfinite`` and ``np.isfinite`` do."""
+    return all(map(math.isfinite, scalars)) and bool(
+        np.isfinite(np.concatenate(arrays, axis=None)).all()
+    )
+
+
 @dataclass(frozen=True)
 class ActuatorCommand:
     """Surface and throttle demand [rad, rad, rad, 0..1]."""
@@ -82,14 +91,11 @@ class AircraftState:
     probe_tip_ned_m: FloatArray
 
     def is_finite(self) -> bool:
-        """True when every number in the record is finite."""
-        arrays = (
+        """True when every number in the record is finite (one check on all of them)."""
+        return _all_finite(
+            (self.t_s, self.airspeed_mps, self.alpha_rad, self.beta_rad, self.throttle),
             self.pos_ned_m, self.vel_ned_mps, self.vel_body_mps, self.euler_rad,
             self.rates_body_radps, self.surfaces_rad, self.wind_ned_mps, self.probe_tip_ned_m,
-        )
-        scalars = (self.t_s, self.airspeed_mps, self.alpha_rad, self.beta_rad, self.throttle)
-        return all(bool(np.all(np.isfinite(a))) for a in arrays) and all(
-            math.isfinite(s) for s in scalars
         )
 
 
@@ -105,13 +111,8 @@ class DrogueState:
     hose_points_ned_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def is_finite(self) -> bool:
-        """True when position, velocity and tension are finite."""
-        return (
-            bool(np.all(np.isfinite(self.pos_ned_m)))
-            and bool(np.all(np.isfinite(self.vel_ned_mps)))
-            and math.isfinite(self.tension_n)
-            and math.isfinite(self.t_s)
-        )
+        """True when position, velocity and tension are finite (one check on all of them)."""
+        return _all_finite((self.t_s, self.tension_n), self.pos_ned_m, self.vel_ned_mps)
 
 
 class ControllerStatus(enum.Enum):

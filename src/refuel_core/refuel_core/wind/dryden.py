@@ -53,6 +53,7 @@ Limits (by design)
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from dataclasses import dataclass
 
@@ -62,7 +63,7 @@ import numpy.typing as npt
 from refuel_core.constants import DRYDEN_SCALE_LENGTH_HIGH_M, FT_TO_M, PAPER_SIGMA_W_MPS
 from refuel_core.params import ParameterError, param
 from refuel_core.tanker import TankerTrack
-from refuel_core.wind import FloatArray, validate_points_ned_m
+from refuel_core.wind import FloatArray, kernels, validate_points_ned_m
 
 #: Lowest altitude of MIL-F-8785C's medium/high-altitude model [m] (2000 ft, §3.7.2.1).
 HIGH_ALTITUDE_MODEL_MIN_M = 2000.0 * FT_TO_M
@@ -272,6 +273,50 @@ def _is_number(value: object) -> bool:
     return not isinstance(value, bool) and isinstance(value, int | float)
 
 
+#: Synthesised fields kept per process (:func:`_synthesise`): the plant and the hose-drogue of
+#: one run build the same field, and about 10 MB each bounds the cache.
+SYNTHESIS_CACHE_SIZE = 2
+
+
+@functools.lru_cache(maxsize=SYNTHESIS_CACHE_SIZE)
+def _synthesise(
+    params: DrydenParams, sigmas_mps: tuple[float, float, float], track_rad: float
+) -> tuple[FloatArray, FloatArray]:
+    """The frozen field of ``params`` along ``track_rad`` [rad] (see the module notes): the
+    interpolation table (n, 6) of NED values [m/s] and steps to the next node, and the (u, v, w)
+    components (n, 3) [m/s] on the grid; read-only, since instances share them."""
+    dx = params.grid_spacing_m
+    n = 1 << max(4, math.ceil(math.log2(params.period_m / dx)))
+    period_m = n * dx
+    rng = np.random.default_rng(params.seed)
+    # Harmonics 1 .. n/2 - 1 carry the field; DC and Nyquist are left at zero.
+    k = np.arange(n // 2 + 1)
+    omega = 2.0 * math.pi * k / period_m
+    d_omega = 2.0 * math.pi / period_m
+    phases = rng.uniform(0.0, 2.0 * math.pi, size=(3, k.size))
+    track_components = np.empty((n, 3))
+    for i, comp in enumerate(GustComponent):
+        sigma, length = sigmas_mps[i], params.scale_lengths_m[i]
+        amp = np.sqrt(2.0 * dryden_psd(comp, omega, 1.0, length) * d_omega)
+        amp[0] = 0.0
+        amp[-1] = 0.0
+        # Variance of sum A_k cos(...) over a period is sum A_k^2 / 2: scale it to sigma^2.
+        amp *= sigma / math.sqrt(0.5 * float(np.sum(amp * amp)))
+        # irfft(X)[j] = (1/n) (2 Re sum_k X_k e^{2 pi i k j / n}) for zero DC and Nyquist, so
+        # X_k = (n / 2) A_k e^{i phi_k} gives sum_k A_k cos(Omega_k s_j + phi_k).
+        spectrum = 0.5 * n * amp * np.exp(1j * phases[i])
+        track_components[:, i] = np.fft.irfft(spectrum, n=n)
+    c, s = math.cos(track_rad), math.sin(track_rad)
+    # (u fwd, v right, w down) -> NED: fwd = (c, s, 0), right = (-s, c, 0), down = (0, 0, 1).
+    to_ned = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    ned = track_components @ to_ned.T
+    # Table row j: the value at grid node j and the step to node j + 1 (periodic).
+    table = np.ascontiguousarray(np.hstack([ned, np.roll(ned, -1, axis=0) - ned]))
+    table.flags.writeable = False
+    track_components.flags.writeable = False
+    return table, track_components
+
+
 class DrydenTurbulence:
     """Frozen Dryden turbulence along the tanker's track, a :class:`~refuel_core.wind.WindSource`.
 
@@ -290,32 +335,12 @@ class DrydenTurbulence:
         self.period_m = n * dx
         self._n = n
         self._mask = n - 1
-        rng = np.random.default_rng(params.seed)
-        # Harmonics 1 .. n/2 - 1 carry the field; DC and Nyquist are left at zero.
-        k = np.arange(n // 2 + 1)
-        omega = 2.0 * math.pi * k / self.period_m
-        d_omega = 2.0 * math.pi / self.period_m
-        phases = rng.uniform(0.0, 2.0 * math.pi, size=(3, k.size))
-        track_components = np.empty((n, 3))
-        for i, comp in enumerate(GustComponent):
-            sigma, length = self.sigmas_mps[i], params.scale_lengths_m[i]
-            amp = np.sqrt(2.0 * dryden_psd(comp, omega, 1.0, length) * d_omega)
-            amp[0] = 0.0
-            amp[-1] = 0.0
-            # Variance of sum A_k cos(...) over a period is sum A_k^2 / 2: scale it to sigma^2.
-            amp *= sigma / math.sqrt(0.5 * float(np.sum(amp * amp)))
-            # irfft(X)[j] = (1/n) (2 Re sum_k X_k e^{2 pi i k j / n}) for zero DC and Nyquist, so
-            # X_k = (n / 2) A_k e^{i phi_k} gives sum_k A_k cos(Omega_k s_j + phi_k).
-            spectrum = 0.5 * n * amp * np.exp(1j * phases[i])
-            track_components[:, i] = np.fft.irfft(spectrum, n=n)
+        self._table, self._track_components = _synthesise(
+            params, self.sigmas_mps, float(tanker.track_rad)
+        )
         c, s = math.cos(tanker.track_rad), math.sin(tanker.track_rad)
-        # (u fwd, v right, w down) -> NED: fwd = (c, s, 0), right = (-s, c, 0), down = (0, 0, 1).
-        to_ned = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        ned = track_components @ to_ned.T
-        # Table row j: the value at grid node j and the step to node j + 1 (periodic).
-        self._table = np.ascontiguousarray(np.hstack([ned, np.roll(ned, -1, axis=0) - ned]))
-        self._track_components = track_components
         self._dir_grid = np.array([c, s, 0.0]) / dx
+        kernels.compile_kernels()
 
     def along_track_coordinate_m(self, points_ned_m: FloatArray) -> FloatArray:
         """Air-mass coordinate s (N,) [m] of each point along the track direction."""
@@ -328,11 +353,11 @@ class DrydenTurbulence:
 
     def velocity_ned_mps_prevalidated(self, pts: FloatArray, t_s: float) -> FloatArray:
         """As :meth:`velocity_ned_mps` for points already validated (see the wind package)."""
-        x = pts @ self._dir_grid
-        i = np.floor(x)
-        frac = x - i
-        rows = self._table[i.astype(np.intp) & self._mask]
-        return rows[:, :3] + rows[:, 3:] * frac[:, None]
+        out = np.empty((pts.shape[0], 3))
+        kernels.dryden_velocity(
+            np.ascontiguousarray(pts), self._dir_grid, self._table, self._mask, out
+        )
+        return out
 
     def components_mps(self, s_m: npt.ArrayLike) -> FloatArray:
         """(u, v, w) (S, 3) [m/s] at along-track coordinates ``s_m`` (S,) [m], interpolated."""

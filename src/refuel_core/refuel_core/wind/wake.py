@@ -52,7 +52,7 @@ from refuel_core.constants import (
 )
 from refuel_core.params import ParameterError, param
 from refuel_core.tanker import TankerTrack
-from refuel_core.wind import FloatArray, validate_points_ned_m
+from refuel_core.wind import FloatArray, kernels, validate_points_ned_m
 
 #: Index of the port (left, +Y tanker) and starboard (right) core in the arrays returned here.
 PORT = 0
@@ -211,6 +211,7 @@ class BurnhamHallockWake:
         # (v_left, v_up) of each core -> NED rows: left = (sin, -cos, 0), up = (0, 0, -1).
         left_up_to_ned = np.array([[self._sin, -self._cos, 0.0], [0.0, 0.0, -1.0]])
         self._terms_to_ned = np.vstack([left_up_to_ned, left_up_to_ned])
+        kernels.compile_kernels()
 
     @property
     def core_spacing_m(self) -> float:
@@ -238,24 +239,11 @@ class BurnhamHallockWake:
 
     def velocity_ned_mps_prevalidated(self, pts: FloatArray, t_s: float) -> FloatArray:
         """As :meth:`velocity_ned_mps` for points already validated (see the wind package)."""
-        q = pts @ self._lin
-        q += self._c0 + (self.tanker.airspeed_mps * t_s) * self._c1
-        d = q[:, 0]
-        # e[n, core] = (-dz, dy): a vortex of circulation +Gamma about +X at offset (dy, dz)
-        # induces Gamma/(2 pi (r^2 + rc^2)) * (-dz, dy) in (left, up) (Burnham-Hallock).
-        e = q[:, 1:].reshape(-1, 2, 2)
-        e2 = e * e
-        r2_rc2 = e2[:, :, 0] + e2[:, :, 1]
-        r2_rc2 += self._rc2_m2
-        if d.min() >= self._onset_length_m:
-            k = self._signed_gamma_over_2pi / r2_rc2
-        else:
-            # Smoothstep onset 3u^2 - 2u^3, u = clip(d / onset, 0, 1): zero ahead of the wing.
-            u = np.minimum(np.maximum(d * self._inv_onset_m, 0.0), 1.0)
-            k = ((u * u) * (3.0 - 2.0 * u))[:, None] * self._signed_gamma_over_2pi / r2_rc2
-        # (N, 4) rows (k_p (-dz), k_p dy_p, k_s (-dz), k_s dy_s); one product sums the two cores
-        # and maps (left, up) to NED.
-        return (k[:, :, None] * e).reshape(-1, 4) @ self._terms_to_ned
+        offset = self._c0 + (self.tanker.airspeed_mps * t_s) * self._c1
+        return kernels.wake_velocity(  # type: ignore[no-any-return]
+            np.ascontiguousarray(pts), self._lin, offset, self._onset_length_m,
+            self._inv_onset_m, self._rc2_m2, self._signed_gamma_over_2pi, self._terms_to_ned,
+        )
 
     def distance_behind_wing_m(self, points_ned_m: FloatArray, t_s: float) -> FloatArray:
         """Along-track distance (N,) [m] of each point behind the wing station (< 0: ahead)."""
