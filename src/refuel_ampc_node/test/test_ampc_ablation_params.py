@@ -3,6 +3,8 @@ was, and validation that names the field."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from refuel_ampc_node.controller import AmpcController, make_drogue_predictor
@@ -11,6 +13,7 @@ from refuel_ampc_node.params import AmpcParams, load_ampc_params
 from refuel_ampc_node.reference import HoldDroguePredictor
 from refuel_ampc_node.wind_predictor import WindArxDroguePredictor
 from refuel_core.params import ParameterError
+from refuel_core.records import AircraftState, DrogueState
 
 
 def test_the_defaults_keep_the_observer_and_the_shipped_predictor() -> None:
@@ -40,3 +43,28 @@ def test_the_drogue_estimate_refuses_a_lead_beyond_the_horizon() -> None:
     AmpcDrogueEstimate(params, np.array([120.0, 0.0, 0.0]), horizon_s)
     with pytest.raises(ValueError, match="lead_s"):
         AmpcDrogueEstimate(params, np.array([120.0, 0.0, 0.0]), horizon_s + 0.1)
+
+
+def _drogue(t_s: float, pos: np.ndarray) -> DrogueState:
+    return DrogueState(t_s, pos, np.array([120.0, 0.0, 0.0]),
+                       hose_points_ned_m=np.array([pos - np.array([1.0, 0.0, 0.0]), pos]))
+
+
+def test_the_estimate_filters_a_measured_drogue_and_moves_the_hose_with_it() -> None:
+    params = replace(AmpcParams(), drogue_measured=True, drogue_predictor="hold")
+    estimate = AmpcDrogueEstimate(params, np.array([120.0, 0.0, 0.0]), 0.0)
+    truth = np.array([0.0, 0.0, -6000.0])
+    z = np.zeros(3)
+    receiver = AircraftState(t_s=0.0, pos_ned_m=truth - np.array([10.0, 0.0, 0.0]),
+                             vel_ned_mps=np.array([120.0, 0.0, 0.0]),
+                             vel_body_mps=np.array([120.0, 0.0, 0.0]), euler_rad=z,
+                             rates_body_radps=z, airspeed_mps=120.0, alpha_rad=0.0,
+                             beta_rad=0.0, surfaces_rad=z, throttle=0.5, wind_ned_mps=z,
+                             probe_tip_ned_m=truth - np.array([8.0, 0.0, 0.0]))
+    estimate.reset(receiver, _drogue(0.0, truth))
+    estimate.estimate(receiver, _drogue(0.0, truth))
+    jump = truth + np.array([2.4, 0.1, 0.0])  # one period on, plus a 0.1 m lateral glitch
+    seen = estimate.estimate(receiver, _drogue(0.02, jump))
+    # The complementary filter (gain 0.02) keeps 98 % of the glitch out.
+    assert abs(seen.pos_ned_m[1] - 0.1 * params.drogue_filter_gain) < 1e-9
+    assert np.allclose(seen.hose_points_ned_m[-1], seen.pos_ned_m)
