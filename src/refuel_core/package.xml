@@ -7,6 +7,7 @@
   <maintainer email="maintainers@refuel.invalid">refuel maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>python3-numba-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-threadpoolctl-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
