@@ -199,14 +199,22 @@ def test_bench_framework(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     monkeypatch.setattr(bench_cmd, "BENCHMARK_MODULES", ("fakebench.good", "fakebench.missing"))
     assert cli.main(["bench", "--json", "--quick"]) == 0
     captured = capsys.readouterr()
-    assert json.loads(captured.out) == {"fake_ops_per_s": 1000.0}
+    figures = json.loads(captured.out)
+    # The machine's load comes with the figures (refuel_bringup.bench.machine_load).
+    assert {"machine_load_1min_start", "machine_load_1min_end", "machine_cpu_count"} <= set(figures)
+    assert {k: v for k, v in figures.items() if not k.startswith("machine_")} == {
+        "fake_ops_per_s": 1000.0
+    }
     assert "fakebench.missing: not available" in captured.err
     assert cli.main(["bench"]) == 0
     assert "fakebench.missing: not available" in capsys.readouterr().out
     monkeypatch.setattr(bench_cmd, "BENCHMARK_MODULES", ("fakebench.good", "fakebench.raises"))
     assert cli.main(["bench", "--json"]) == 1
     captured = capsys.readouterr()
-    assert json.loads(captured.out) == {"fake_ops_per_s": 10.0}
+    figures = json.loads(captured.out)
+    assert {k: v for k, v in figures.items() if not k.startswith("machine_")} == {
+        "fake_ops_per_s": 10.0
+    }
     assert "refuel bench: error: fakebench.raises" in captured.err
 
 

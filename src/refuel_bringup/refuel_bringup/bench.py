@@ -8,7 +8,8 @@ A package takes part by providing a module with::
 and by being listed in :data:`BENCHMARK_MODULES`. A listed module that does not exist yet is
 "not available" (reported, not an error); a module that exists but fails to import, raises, or
 returns anything but finite numbers is an error (``refuel bench`` exits 1). ``quick=True`` must
-finish in seconds (CI smoke runs); metric names must be unique across modules.
+finish in seconds (CI smoke runs); metric names must be unique across modules. The machine's
+load at the start and the end of the benchmarks comes with them (:func:`machine_load`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import enum
 import importlib
 import math
+import os
 import sys
 import time
 import traceback
@@ -32,6 +34,8 @@ BENCHMARK_MODULES: tuple[str, ...] = (
     "refuel_drogue_node.benchmarks",
     "refuel_ampc_node.benchmarks",
     "refuel_sac_training.benchmarks",
+    "refuel_evaluation.benchmarks",
+    "refuel_bringup.benchmarks",
 )
 
 
@@ -137,6 +141,19 @@ def merged_metrics(outcomes: Sequence[BenchOutcome]) -> dict[str, float]:
         if o.status is BenchStatus.OK:
             out.update(o.metrics)
     return dict(sorted(out.items()))
+
+
+def machine_load(when: str) -> dict[str, float]:
+    """The machine's load when the benchmarks ran, as metrics: ``machine_load_1min_<when>`` and
+    ``machine_load_5min_<when>`` (``os.getloadavg``: runnable processes averaged over 1 and 5
+    minutes) and ``machine_cpu_count`` (logical CPUs). On a shared machine a load above the CPU
+    count means the wall-clock figures include waiting for a core."""
+    one, five, _ = os.getloadavg()
+    return {
+        f"machine_load_1min_{when}": one,
+        f"machine_load_5min_{when}": five,
+        "machine_cpu_count": float(os.cpu_count() or 0),
+    }
 
 
 def format_table(outcomes: Sequence[BenchOutcome]) -> str:

@@ -7,7 +7,9 @@ Metrics:
 * ``sac_controller_step_p99_ms``: one ``SacRendezvousController.step`` on a decision tick
   (inference + guidance tracker) [ms];
 * ``sac_env_steps_per_s`` (full mode only): environment decisions per second with zero actions
-  (JSBSim plant, surrogate drogue, 10 tracker ticks per decision), no learning.
+  (JSBSim plant, the full lumped-mass hose, 10 tracker ticks per decision), no learning (issue
+  19: target >= 500, goal >= 1000); ``sac_env_steps_per_s_surrogate``: the same with the
+  training surrogate drogue.
 
 When no shipped policy exists yet, a policy of the default architecture with seeded random
 weights is timed (inference cost depends only on the layer sizes).
@@ -23,11 +25,14 @@ from refuel_sac_node.geometry import OBS_DIM
 from refuel_sac_node.policy import SHIPPED_POLICY_PATH, SacPolicy, SacRendezvousController
 
 from refuel_sac_node.config import EnvParams
+from refuel_sac_training.drogue_models import DrogueModelKind
 from refuel_sac_training.env import RendezvousEnv
 from refuel_sac_training.train import DEFAULT_NET_ARCH
 
 #: Seed of the stand-in policy's weights.
 _WEIGHTS_SEED = 7
+#: Timed environment decisions (0.2 s of simulated flight each).
+ENV_DECISIONS = 200
 
 
 def _policy() -> SacPolicy:
@@ -67,6 +72,21 @@ def _states() -> tuple[AircraftState, DrogueState]:
     return receiver, drogue
 
 
+def _env_steps_per_s(params: EnvParams, kind: DrogueModelKind) -> float:
+    """Environment decisions per wall-clock second with zero actions, episodes restarted as
+    they end (:data:`ENV_DECISIONS` after one untimed episode start)."""
+    with RendezvousEnv(params, drogue_kind=kind) as env:
+        env.reset(seed=0)
+        steps, t0 = 0, time.perf_counter()
+        while steps < ENV_DECISIONS:
+            _, _, term, trunc, _ = env.step(np.zeros(3))
+            steps += 1
+            if term or trunc:
+                env.reset(seed=steps)
+        wall_s = time.perf_counter() - t0
+    return steps / wall_s
+
+
 def run_benchmarks(quick: bool) -> dict[str, float]:
     """See the module docstring."""
     policy = _policy()
@@ -92,13 +112,7 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
         "sac_controller_step_p99_ms": float(np.percentile(step, 99) * 1e3),
     }
     if not quick:
-        with RendezvousEnv(params) as env:
-            env.reset(seed=0)
-            steps, t0 = 0, time.perf_counter()
-            while steps < 200:
-                _, _, term, trunc, _ = env.step(np.zeros(3))
-                steps += 1
-                if term or trunc:
-                    env.reset(seed=steps)
-            out["sac_env_steps_per_s"] = steps / (time.perf_counter() - t0)
+        for kind, name in ((DrogueModelKind.HOSE, "sac_env_steps_per_s"),
+                           (DrogueModelKind.SURROGATE, "sac_env_steps_per_s_surrogate")):
+            out[name] = _env_steps_per_s(params, kind)
     return out

@@ -1,4 +1,5 @@
-"""``refuel bench [--json] [--quick] [--only MODULE ...]``: JSON to stdout, progress to stderr."""
+"""``refuel bench [--json] [--quick] [--only MODULE ...]``: JSON to stdout, progress to stderr;
+the machine's load at the start and the end comes with the figures."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from refuel_bringup.bench import (
     BenchStatus,
     collect,
     format_table,
+    machine_load,
     merged_metrics,
 )
 from refuel_bringup.cli_errors import EXIT_FAILURE, EXIT_USAGE, CliError
@@ -34,11 +36,15 @@ def run(args: argparse.Namespace) -> int:
         if unknown:
             raise CliError(f"unknown benchmark modules {unknown}", EXIT_USAGE)
         modules = [m for m in modules if m in args.only]
+    load = machine_load("start")
     outcomes = collect(args.quick, modules, progress=sys.stderr)
+    load.update(machine_load("end"))
     if args.json:
-        print(json.dumps(merged_metrics(outcomes), indent=2, sort_keys=True))
+        print(json.dumps({**merged_metrics(outcomes), **load}, indent=2, sort_keys=True))
     else:
         print(format_table(outcomes))
+        print("machine:")
+        print("\n".join(f"  {name}  {value:.3g}" for name, value in sorted(load.items())))
     failed = [o for o in outcomes if o.status is BenchStatus.FAILED]
     for o in failed:
         print(f"refuel bench: error: {o.module}: {o.error}", file=sys.stderr)
