@@ -16,9 +16,9 @@ node on the domain follows ``/refuel/mode`` for the range at the kill. Then:
 * **the other processes keep running**: every other node's process is alive
   :data:`ALIVE_CHECK_AFTER_S` after the kill, none is reported dead by the launcher, and the
   launch ends with ``EXIT_NODE_DIED`` for the killed node alone;
-* **nothing recorded is lost up to the kill**: the bag is complete, ``/receiver/state`` and
-  ``/refuel/mode`` have no step missing up to the last command, and the killed controller's
-  commands none from its first to its last;
+* **nothing recorded is lost up to the kill**: the bag is complete, and ``/receiver/state``,
+  ``/refuel/mode`` and the killed controller's commands miss no step from step 0 to its last
+  command;
 * **a restarted node is not re-engaged**: every mission node is ``required``, so the launch
   stops the graph :data:`DEATH_GRACE_S` after a death (it cannot resume the approach); and in
   process (:func:`restart_trial`), the controller's commands resume, freshly stamped, after the
@@ -240,9 +240,10 @@ def kill_trial(target: Target, seed: int, rng: random.Random) -> Trial:
 
 
 def _steps_missing(steps: list[int], up_to: int | None = None) -> int:
-    """Steps missing between the first and the last (or ``up_to``) of ``steps``."""
+    """Steps missing from step 0 to the last of ``steps`` (or ``up_to``): every stream of a
+    mission starts at step 0 (the start gate holds the sim until the recorder reads it all)."""
     kept = sorted({s for s in steps if up_to is None or s <= up_to})
-    return (kept[-1] - kept[0] + 1 - len(kept)) if kept else 0
+    return (kept[-1] + 1 - len(kept)) if kept else 0
 
 
 def _read_bag(out: Path, target: Target, trial: Trial) -> None:
