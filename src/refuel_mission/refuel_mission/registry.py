@@ -78,8 +78,8 @@ _BASELINE_PERIOD_PARAMETER = {
     "fuzzy_pid": "fuzzy_pid.pid.dt_s",
     "ndi": "ndi.dt_s",
 }
-#: Baseline parameter that puts the AMPC's drogue estimate in front of a baseline, and its
-#: value (refuel_baseline_node.drogue_estimate).
+#: Baseline parameter that puts the AMPC's drogue estimate in front of a baseline
+#: (refuel_baseline_node.drogue_estimate).
 DROGUE_ESTIMATE_PARAMETER = "drogue_estimate"
 
 
@@ -104,7 +104,7 @@ AMPC_EXTRAS_OFF: tuple[tuple[str, Any], ...] = (
     ("bank_feedforward", False),
     ("affine_model", False),
     ("discretisation", "euler"),
-    ("closure_gate_window_m", [0.0, 0.0]),
+    ("closure_gate_window_m", (0.0, 0.0)),
 )
 #: The fair-baseline parameters: the AMPC's drogue filter and predictor, at the baselines'
 #: default look-ahead (drogue_lead_s).
