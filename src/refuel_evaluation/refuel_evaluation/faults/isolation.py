@@ -221,8 +221,13 @@ def isolation_trial(root: Path, seed: int) -> dict[str, Any]:
                                     daemon=True) for n in plan]
         for reader in readers:
             reader.start()
-        for proc in procs.values():
-            proc.wait(timeout=LAUNCH_TIMEOUT_S)
+        for name, proc in procs.items():
+            try:
+                proc.wait(timeout=LAUNCH_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                problems.append(f"graph {name} did not end within {LAUNCH_TIMEOUT_S:.0f} s")
+                proc.kill()
+                proc.wait()
         for reader in readers:
             reader.join(timeout=10)
     exits = {name: proc.returncode for name, proc in procs.items()}

@@ -212,7 +212,11 @@ def kill_trial(target: Target, seed: int, rng: random.Random) -> Trial:
                 if dead_early:
                     trial.problems.append(f"not running {ALIVE_CHECK_AFTER_S} s after the "
                                           f"kill: {dead_early}")
-                proc.wait(timeout=END_TIMEOUT_S)
+                try:
+                    proc.wait(timeout=END_TIMEOUT_S)
+                except subprocess.TimeoutExpired:
+                    trial.problems.append(f"the launch did not end {END_TIMEOUT_S:.0f} s after "
+                                          "the kill")
             trial.exit_code = proc.returncode
         finally:
             executor.close()

@@ -238,13 +238,17 @@ def signal_trial(root: Path, kind: StopKind, rng: random.Random) -> dict[str, An
     closed = _CLOSED.findall(err)
     logged = int(closed[-1]) if closed else None
     figures["logged_messages"] = logged
-    state = bag_integrity(bag).state.value
+    try:
+        state = bag_integrity(bag).state.value
+        summary = bag_summary(bag)
+        sequences = rosbags_sequences(bag)
+    except Exception as exc:  # noqa: BLE001 - an unreadable bag after a clean stop is the finding
+        problems.append(f"bag unreadable after {kind.value}: {type(exc).__name__}: {exc}")
+        return figures
     figures["integrity"] = state
     if state != Integrity.COMPLETE.value:
         problems.append(f"bag {state} after {kind.value}")
-    summary = bag_summary(bag)
     ours = {t.topic: t.message_count for t in summary.topics if t.message_count}
-    sequences = rosbags_sequences(bag)
     theirs = {t: len(s) for t, s in sequences.items()}
     figures["recorded"] = ours
     figures["published_finished"] = FINISHED_COUNT
