@@ -27,13 +27,19 @@ from typing import Any
 
 from refuel_ampc_node.controller import AmpcController
 from refuel_ampc_node.params import AmpcParams, load_ampc_params, scenario_parameters
+from refuel_baseline_node.drogue_estimate import DrogueEstimate
 from refuel_baseline_node.node import build_controller
 from refuel_core.records import Controller
 from refuel_core.scenario import MissionPhase, ScenarioParams
 from refuel_evaluation.campaign import RunResult, map_with_progress, run_one
 from refuel_evaluation.metrics import compute_metrics
 from refuel_mission.inprocess import run_mission
-from refuel_mission.registry import CONTROLLER_NAMES, RENDEZVOUS_NAME, make_controller
+from refuel_mission.registry import (
+    CONTROLLER_NAMES,
+    RENDEZVOUS_NAME,
+    ampc_drogue_estimate,
+    make_controller,
+)
 
 from refuel_baseline_node.config import BaselineKind, BaselineNodeParams
 
@@ -45,10 +51,15 @@ class ControllerSpec:
 
     name: str
     params: Any = None
+    #: A baseline on the AMPC's drogue estimate predicted this far ahead [s]
+    #: (``drogue_estimate: filtered_predicted``); None: the drogue as measured.
+    drogue_lead_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in CONTROLLER_NAMES:
             raise ValueError(f"unknown controller {self.name!r}; choose from {CONTROLLER_NAMES}")
+        if self.drogue_lead_s is not None and (self.name == "ampc" or self.params is None):
+            raise ValueError("drogue_lead_s needs a baseline with explicit params")
 
 
 def default_params(name: str) -> Any:
@@ -73,8 +84,13 @@ def build(spec: ControllerSpec, scenario: ScenarioParams) -> Controller:
     if spec.name == "ampc":
         return AmpcController(for_scenario(spec.params, scenario))
     kind = BaselineKind(spec.name)
-    return build_controller(dataclasses.replace(BaselineNodeParams(), **{spec.name: spec.params}),
-                            kind)
+    params = dataclasses.replace(BaselineNodeParams(), **{spec.name: spec.params})
+    if spec.drogue_lead_s is None:
+        return build_controller(params, kind)
+    params = dataclasses.replace(params, drogue_estimate=DrogueEstimate.FILTERED_PREDICTED,
+                                 drogue_lead_s=spec.drogue_lead_s)
+    return build_controller(params, kind,
+                            estimator=ampc_drogue_estimate(scenario, spec.drogue_lead_s))
 
 
 def fly(job: tuple[ControllerSpec, ScenarioParams, int]) -> RunResult:

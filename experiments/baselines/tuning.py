@@ -227,8 +227,9 @@ def _apply(params: Any, gains: Sequence[Gain], u: FloatArray) -> Any:
 def tune(name: str, *, seed: int, budget: int = DEFAULT_BUDGET,
          tuning_seeds: Sequence[int] | None = None, scenario: ScenarioParams,
          workers: int = 2, base_params: Any = None, lam: int = 4,
-         progress: bool = True) -> TuningResult:
-    """Run the procedure of the module docstring for controller ``name``."""
+         progress: bool = True, drogue_lead_s: float | None = None) -> TuningResult:
+    """Run the procedure of the module docstring for controller ``name`` (a baseline with
+    ``drogue_lead_s``: flying on the AMPC's drogue estimate that far ahead)."""
     if budget < 0:
         raise ValueError(f"budget must be >= 0, got {budget}")
     seeds = list(tuning_seeds) if tuning_seeds is not None else [
@@ -240,7 +241,7 @@ def tune(name: str, *, seed: int, budget: int = DEFAULT_BUDGET,
     rng = np.random.default_rng(seed)
 
     def cost_of(u: FloatArray, label: str) -> float:
-        spec = ControllerSpec(name, _apply(base, gains, u))
+        spec = ControllerSpec(name, _apply(base, gains, u), drogue_lead_s)
         results = fly_campaign(spec, scenario, seeds, workers=workers, progress=progress,
                                desc=label)
         return float(np.mean([run_cost(r.metrics) for r in results]))
@@ -284,13 +285,17 @@ def plain_values(obj: Any) -> Any:
     return obj
 
 
-def result_yaml(result: TuningResult, header: str) -> str:
-    """The tuned parameters, complete, as a node YAML (see module docstring)."""
+def result_yaml(result: TuningResult, header: str, drogue_lead_s: float | None = None) -> str:
+    """The tuned parameters, complete, as a node YAML (see module docstring); tuned on the
+    AMPC's drogue estimate (``drogue_lead_s``), the baseline's estimate parameters too."""
     body = plain_values(result.params)
     if result.controller == "ampc":
         doc = {"ampc_node": {"ros__parameters": body}}
     else:
-        doc = {"baseline_node": {"ros__parameters": {result.controller: body}}}
+        group: dict[str, Any] = {result.controller: body}
+        if drogue_lead_s is not None:
+            group.update(drogue_estimate="filtered_predicted", drogue_lead_s=drogue_lead_s)
+        doc = {"baseline_node": {"ros__parameters": group}}
     comment = "".join(f"# {line}\n" for line in header.splitlines())
     return comment + yaml.safe_dump(doc, sort_keys=True)
 
@@ -337,6 +342,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--pid-from", type=Path, default=None,
                         help="fuzzy_pid only: take the nominal PID (fuzzy_pid.pid) from this "
                              "YAML's pid group (e.g. the tuned PID)")
+    parser.add_argument("--drogue-lead", type=float, default=None, metavar="S",
+                        help="a baseline on the AMPC's drogue estimate predicted S seconds "
+                             "ahead (drogue_estimate: filtered_predicted; the fair baselines)")
     parser.add_argument("--out", type=Path, default=None, help="YAML to write (default stdout)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
@@ -356,7 +364,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         result = tune(args.controller, seed=args.seed, budget=args.budget, tuning_seeds=seeds,
                       scenario=scenario, workers=args.workers, progress=not args.quiet,
-                      base_params=base)
+                      base_params=base, drogue_lead_s=args.drogue_lead)
     except ValueError as exc:
         print(f"tuning: {exc}", file=sys.stderr)
         return 1
@@ -368,11 +376,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         + (f" --base-params-file {args.base_params_file}" if args.base_params_file else "")
         + (f" --pid-from {args.pid_from}" if args.pid_from else "")
         + (f" --time-limit {args.time_limit}" if args.time_limit is not None else "")
+        + (f" --drogue-lead {args.drogue_lead}" if args.drogue_lead is not None else "")
         + "".join(f" --set {o}" for o in args.set)
         + f"\ncost (mean J over seeds {seeds[0]}..{seeds[-1]}): start {result.initial_cost:.4f}"
         f" -> tuned {result.best_cost:.4f} after {result.evaluations} evaluations"
     )
-    text = result_yaml(result, header)
+    text = result_yaml(result, header, args.drogue_lead)
     if args.out is None:
         sys.stdout.write(text)
     else:

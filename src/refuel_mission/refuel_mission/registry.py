@@ -47,7 +47,7 @@ from refuel_ampc_node.node import NODE_NAME as AMPC_NODE
 from refuel_ampc_node.params import AmpcParams
 from refuel_ampc_node.params import scenario_parameters as ampc_scenario_parameters
 from refuel_baseline_node.drogue_estimate import DrogueEstimate
-from refuel_core.config_files import node_config_file
+from refuel_core.config_files import config_file, node_config_file
 from refuel_core.params import load_params, load_yaml
 from refuel_core.records import Controller
 from refuel_core.scenario import ScenarioParams
@@ -93,6 +93,9 @@ class ControllerVariant:
     base: str
     parameters: tuple[tuple[str, Any], ...]
     description: str
+    #: Further YAML files of the base's package ``config/`` read after its node YAML (and
+    #: before ``parameters``): a baseline retuned for the variant keeps its gains there.
+    config_files: tuple[str, ...] = ()
 
 
 #: The AMPC's extras beyond paper §4, each with the value that switches it off (the extras are
@@ -221,22 +224,29 @@ def _ampc_params(scenario: ScenarioParams,
     )
 
 
+def ampc_drogue_estimate(scenario: ScenarioParams, lead_s: float) -> AmpcDrogueEstimate:
+    """The drogue estimate of the AMPC ``scenario`` would fly (the shipped AMPC's filter and
+    predictor), predicting ``lead_s`` [s] ahead, for a baseline to track."""
+    return AmpcDrogueEstimate(_ampc_params(scenario), scenario.tanker().velocity_ned_mps, lead_s)
+
+
 def _build_baseline(base: str, scenario: ScenarioParams,
-                    extra: tuple[tuple[str, Any], ...] = ()) -> Controller:
-    """The baseline ``base`` for ``scenario``, ``extra`` pairs on top; with ``drogue_estimate:
-    filtered_predicted`` it flies on the drogue estimate of the AMPC this scenario would fly
-    (the shipped AMPC's filter and predictor, :class:`AmpcDrogueEstimate`)."""
+                    extra: tuple[tuple[str, Any], ...] = (),
+                    config_files: tuple[str, ...] = ()) -> Controller:
+    """The baseline ``base`` for ``scenario``, ``config_files`` of its package and ``extra``
+    pairs on top; with ``drogue_estimate: filtered_predicted`` it flies on
+    :func:`ampc_drogue_estimate`."""
+    files = [node_config_file("refuel_baseline_node", BASELINE_NODE)]
+    files += [config_file("refuel_baseline_node", name) for name in config_files]
     params = load_params(
         BaselineNodeParams,
         BASELINE_NODE,
-        params_file=node_config_file("refuel_baseline_node", BASELINE_NODE),
+        params_file=files,
         overrides=_overrides((*node_parameters(base, scenario), *extra)),
     )
     estimator = None
     if params.drogue_estimate is DrogueEstimate.FILTERED_PREDICTED:
-        estimator = AmpcDrogueEstimate(
-            _ampc_params(scenario), scenario.tanker().velocity_ned_mps, params.drogue_lead_s
-        )
+        estimator = ampc_drogue_estimate(scenario, params.drogue_lead_s)
     return build_controller(params, estimator=estimator)
 
 
@@ -250,9 +260,11 @@ def build_variant(variant: ControllerVariant, scenario: ScenarioParams) -> Contr
         ParameterError: a parameter is unknown or out of its bounds (named).
     """
     if variant.base == AMPC_NAME:
+        if variant.config_files:
+            raise ControllerError(f"variant {variant.name!r}: config_files are for baselines")
         return AmpcController(_ampc_params(scenario, variant.parameters))
     if variant.base in BASELINE_NAMES:
-        return _build_baseline(variant.base, scenario, variant.parameters)
+        return _build_baseline(variant.base, scenario, variant.parameters, variant.config_files)
     raise ControllerError(
         f"variant {variant.name!r}: base {variant.base!r} is not a built-in docking controller "
         f"({', '.join(CONTROLLER_NAMES)})"
@@ -477,6 +489,7 @@ __all__ = [
     "ENTRY_POINT_GROUP",
     "VARIANTS",
     "ControllerVariant",
+    "ampc_drogue_estimate",
     "base_name",
     "build_variant",
     "variant_of",
