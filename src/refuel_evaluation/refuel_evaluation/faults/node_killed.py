@@ -128,6 +128,7 @@ class Trial:
     others_alive: bool = False
     others_died: list[str] = field(default_factory=list)
     bag_state: str = ""
+    first_steps: dict[str, int] = field(default_factory=dict)
     missing_steps: dict[str, int] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
 
@@ -243,11 +244,11 @@ def kill_trial(target: Target, seed: int, rng: random.Random) -> Trial:
     return trial
 
 
-def _steps_missing(steps: list[int], up_to: int | None = None) -> int:
-    """Steps missing from step 0 to the last of ``steps`` (or ``up_to``): every stream of a
-    mission starts at step 0 (the start gate holds the sim until the recorder reads it all)."""
+def _first_and_gaps(steps: list[int], up_to: int | None = None) -> tuple[int, int]:
+    """The first of ``steps`` and how many are missing between it and the last (or
+    ``up_to``); (-1, 0) when there are none."""
     kept = sorted({s for s in steps if up_to is None or s <= up_to})
-    return (kept[-1] + 1 - len(kept)) if kept else 0
+    return (kept[0], kept[-1] - kept[0] + 1 - len(kept)) if kept else (-1, 0)
 
 
 def _read_bag(out: Path, target: Target, trial: Trial) -> None:
@@ -286,13 +287,20 @@ def _read_bag(out: Path, target: Target, trial: Trial) -> None:
         trial.delay_ms = (breakaway[0] - last_ns) * _NS * 1e3
         trial.breakaway_reason = str(breakaway[1].reason)
     trial.contacts_after = sum(t > last_ns for t in contacts)
-    trial.missing_steps = {
-        target.topic: _steps_missing([s for _, s in commands]),
-        "/receiver/state": _steps_missing(states, last_step),
-        "/refuel/mode": _steps_missing([s for _, s, _ in modes], last_step),
+    streams = {
+        target.topic: _first_and_gaps([s for _, s in commands]),
+        "/receiver/state": _first_and_gaps(states, last_step),
+        "/refuel/mode": _first_and_gaps([s for _, s, _ in modes], last_step),
     }
+    trial.first_steps = {topic: first for topic, (first, _) in streams.items()}
+    trial.missing_steps = {topic: gaps for topic, (_, gaps) in streams.items()}
+    late = {topic: first for topic, first in trial.first_steps.items() if first > 0}
+    if late:
+        trial.problems.append(f"streams start late (their first steps' messages lost): first "
+                              f"recorded step {late}")
     if any(trial.missing_steps.values()):
-        trial.problems.append(f"steps missing up to the kill: {trial.missing_steps}")
+        trial.problems.append(f"steps missing between the first and the kill: "
+                              f"{trial.missing_steps}")
 
 
 @dataclass(frozen=True)
@@ -376,6 +384,8 @@ def run_suite(profile: Profile, seed_base: int, trials: int | None = None,
             "others_alive_after_kill": sum(r.others_alive for r in runs),
             "bag_states": sorted({r.bag_state for r in runs}),
             "missing_steps_up_to_kill": sum(sum(r.missing_steps.values()) for r in runs),
+            "late_starting_streams": sum(any(f > 0 for f in r.first_steps.values())
+                                         for r in runs),
             "failed_trials": sum(bool(r.problems) for r in runs),
             "wall_time_per_trial_s": (time.perf_counter() - t0) / n if n else math.nan,
         }
