@@ -4,11 +4,12 @@ Real processes over real DDS on a private loopback domain: the recorder node
 (``python -m refuel_recording.node``) records two topics fed by two numbered load publishers
 (``python -m refuel_recording.load_publisher``: message ``i`` carries ``i``):
 
-* **signal trials** (SIGINT, SIGTERM): one publisher sends :data:`FINISHED_COUNT` messages and
-  exits (every one acknowledged by the recorder), the other is still streaming when the signal
-  comes. The recorder must exit 0 with a complete bag; the finished topic must hold exactly what
-  was published, the streaming one a gap-free prefix; the bag's total must equal the count the
-  recorder logged at its close.
+* **signal trials** (SIGINT, SIGTERM): once the streaming publisher's messages are on disk, a
+  second one sends :data:`FINISHED_COUNT` messages and exits (every one acknowledged by the
+  recorder); the stream still flows when the signal comes. The recorder must exit 0 with a
+  complete bag; the finished topic must hold exactly what was published, the streaming one a
+  non-empty gap-free prefix; the bag's total must equal the count the recorder logged at its
+  close.
 * **kill trials**: the recorder is SIGKILLed at a seeded random time while a publisher streams.
   The bag must never be scored as whole (``bag_integrity`` not complete, ``bag_summary``
   refuses it); ``repair_bag`` must recover every message up to the last complete chunk.
@@ -214,14 +215,19 @@ def signal_trial(root: Path, kind: StopKind, rng: random.Random) -> dict[str, An
     figures: dict[str, Any] = {"signal": kind.value, "problems": problems}
     sig = signal.SIGINT if kind is StopKind.SIGINT else signal.SIGTERM
     with _process(_recorder_cmd(bag, [FINISHED_TOPIC, STREAM_TOPIC]), env) as recorder, \
-            _process(_publisher_cmd(STREAM_TOPIC, STREAM_COUNT, STREAM_RATE_HZ), env), \
-            _process(_publisher_cmd(FINISHED_TOPIC, FINISHED_COUNT, FINISHED_RATE_HZ),
-                     env) as finished:
-        try:
-            pub_out, pub_err = finished.communicate(timeout=PROCESS_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            problems.append("the finishing publisher did not finish")
+            _process(_publisher_cmd(STREAM_TOPIC, STREAM_COUNT, STREAM_RATE_HZ), env):
+        # The finishing publisher starts once the stream is on disk, so the stop comes
+        # mid-stream.
+        if not _wait_for_size(bag / f"{bag.name}.mcap", 2 * CHUNK_BYTES, recorder):
+            problems.append("the stream never reached the bag")
             return figures
+        with _process(_publisher_cmd(FINISHED_TOPIC, FINISHED_COUNT, FINISHED_RATE_HZ),
+                      env) as finished:
+            try:
+                _, pub_err = finished.communicate(timeout=PROCESS_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                problems.append("the finishing publisher did not finish")
+                return figures
         if finished.returncode != 0:
             problems.append(f"publisher exit {finished.returncode}: {pub_err[-500:]}")
             return figures
@@ -257,6 +263,8 @@ def signal_trial(root: Path, kind: StopKind, rng: random.Random) -> dict[str, An
     if theirs.get(FINISHED_TOPIC) != FINISHED_COUNT:
         problems.append(f"{FINISHED_TOPIC}: {theirs.get(FINISHED_TOPIC)} recorded, "
                         f"{FINISHED_COUNT} published")
+    if not theirs.get(STREAM_TOPIC):
+        problems.append(f"{STREAM_TOPIC} recorded nothing: the stop did not come mid-stream")
     if any(s != list(range(len(s))) for s in sequences.values()):
         problems.append("a topic is not a gap-free prefix")
     if logged is None or logged != summary.message_count:
