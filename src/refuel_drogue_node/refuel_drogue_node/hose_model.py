@@ -681,7 +681,11 @@ class HoseDrogue:
         r = np.asarray(receiver.probe_tip_ned_m, dtype=float) - np.asarray(
             receiver.pos_ned_m, dtype=float
         )
-        return np.asarray(receiver.vel_ned_mps, dtype=float) + np.cross(omega_ned, r)
+        # omega x r on floats (numpy.cross's own products and differences, at a tenth its cost).
+        w0, w1, w2 = (float(w) for w in omega_ned)
+        r0, r1, r2 = (float(x) for x in r)
+        cross = np.array([w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0])
+        return np.asarray(receiver.vel_ned_mps, dtype=float) + cross
 
     def _probe_target(self, t_s: float) -> tuple[FloatArray, FloatArray]:
         pos = (

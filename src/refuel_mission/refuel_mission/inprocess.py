@@ -1,9 +1,11 @@
 """One docking run in a single process, without DDS: the same cores in the node graph's order.
 
 Per step k, exactly as the lockstep graph runs (DESIGN §4): receiver state k -> hose-drogue
-tick to t_k -> docking controller -> mode switch -> plant step. Every record passes through the
-same message conversion the nodes use (``wire``), so for the same seed this runner and the
-graph give the same trajectory (``tests/test_mission_graph.py`` checks it against a bag).
+tick to t_k -> docking controller -> mode switch -> plant step. Every record comes out as the
+nodes' message conversion leaves it (:func:`wire_aircraft`, :func:`wire_drogue`: the round
+trip through the message without building it, ``tests/test_inprocess_wire.py``), so for the
+same seed this runner and the graph give the same trajectory (``tests/test_mission_graph.py``
+and ``tests/test_mission_equivalence.py`` check it against bags).
 Used for Monte Carlo campaigns and tuning, where process start-up would dominate.
 """
 
@@ -16,7 +18,14 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 from refuel_core.controller_guard import ControllerGuard
-from refuel_core.frames import ned_to_tanker
+from refuel_core.frames import (
+    dcm_body_to_ned,
+    enu_to_ned,
+    flu_to_frd,
+    frd_to_flu,
+    ned_to_enu,
+    ned_to_tanker,
+)
 from refuel_core.records import (
     AircraftState,
     Controller,
@@ -29,7 +38,7 @@ from refuel_core.trace import BREAKAWAY_SOURCE, RunTrace
 from refuel_drogue_node.capture import CaptureEvent
 from refuel_drogue_node.drogue_sim import build_hose_drogue
 from refuel_drogue_node.hose_params import HoseDrogueParams
-from refuel_msgs_py import convert, from_time_msg, to_time_msg
+from refuel_msgs_py import from_time_msg, to_time_msg
 from refuel_sim_node.aircraft_params import RECEIVER, ReceiverParams
 from refuel_sim_node.receiver_sim import PlantFactory, ReceiverSimulation
 
@@ -63,13 +72,66 @@ StateFeed = Callable[[ControllerInputs], Sequence[ControllerInputs]]
 
 
 def wire_aircraft(state: AircraftState, step: int) -> AircraftState | None:
-    """The receiver state as a node sees it after publication."""
-    return convert.aircraft_state_from_msg(convert.aircraft_state_to_msg(state, step))
+    """The receiver state as a node sees it after publication: what
+    ``convert.aircraft_state_from_msg(convert.aircraft_state_to_msg(state, step))`` returns,
+    without building the message (``tests/test_inprocess_wire.py`` checks they are equal).
+
+    What the wire does to a record: the stamp is rounded to the nanosecond, the vectors go to
+    ENU/FLU and back (the frames' own conversions), the Euler angles, the surfaces and the
+    scalars pass as floats, the body velocity is recomputed from the NED velocity and the
+    attitude, and a record with a non-finite number does not arrive (None)."""
+    t_s = from_time_msg(to_time_msg(state.t_s))
+    world = enu_to_ned(ned_to_enu(np.stack(
+        (state.pos_ned_m, state.vel_ned_mps, state.wind_ned_mps, state.probe_tip_ned_m)
+    )))
+    euler = np.array([float(a) for a in state.euler_rad], dtype=float)
+    # Before the check, as the message's quaternion is: an infinite angle raises ValueError.
+    r_b2n = dcm_body_to_ned(*euler)
+    vel_ned = world[1]
+    if not (np.isfinite(euler).all() and np.isfinite(vel_ned).all()):
+        return None
+    surfaces = state.surfaces_rad
+    record = AircraftState(
+        t_s=t_s,
+        pos_ned_m=world[0],
+        vel_ned_mps=vel_ned,
+        vel_body_mps=r_b2n.T @ vel_ned,
+        euler_rad=euler,
+        rates_body_radps=flu_to_frd(frd_to_flu(state.rates_body_radps)),
+        airspeed_mps=state.airspeed_mps,
+        alpha_rad=state.alpha_rad,
+        beta_rad=state.beta_rad,
+        surfaces_rad=np.array(
+            [float(surfaces[0]), float(surfaces[1]), float(surfaces[2])], dtype=float
+        ),
+        throttle=state.throttle,
+        wind_ned_mps=world[2],
+        probe_tip_ned_m=world[3],
+    )
+    return record if record.is_finite() else None
 
 
 def wire_drogue(state: DrogueState, step: int) -> DrogueState | None:
-    """The drogue state as a node sees it after publication."""
-    return convert.drogue_state_from_msg(convert.drogue_state_to_msg(state, step, False))
+    """The drogue state as a node sees it after publication: what
+    ``convert.drogue_state_from_msg(convert.drogue_state_to_msg(state, step, False))`` returns,
+    without building the message (``tests/test_inprocess_wire.py`` checks they are equal): the
+    stamp rounded to the nanosecond, the vectors and hose points to ENU and back, None for a
+    non-finite record."""
+    t_s = from_time_msg(to_time_msg(state.t_s))
+    points = state.hose_points_ned_m.reshape(-1, 3)
+    if len(points):
+        points = enu_to_ned(ned_to_enu(points))
+    else:
+        points = np.array(points, dtype=float).reshape(-1, 3)
+    world = enu_to_ned(ned_to_enu(np.stack((state.pos_ned_m, state.vel_ned_mps))))
+    record = DrogueState(
+        t_s=t_s,
+        pos_ned_m=world[0],
+        vel_ned_mps=world[1],
+        tension_n=state.tension_n,
+        hose_points_ned_m=points,
+    )
+    return record if record.is_finite() else None
 
 
 def wire_drogue_or_none(state: DrogueState | None, step: int) -> DrogueState | None:
