@@ -81,15 +81,22 @@ tick would not keep up), so the three control surfaces are evaluated once at con
 ``table_points`` x ``table_points`` grid of (E, EC) (one vectorised skfuzzy call, under a second),
 and interpolated bilinearly each tick (:class:`FuzzySurface`). The test suite checks the table
 against skfuzzy at the grid nodes (equal to round-off) and between them (within the stated
-interpolation tolerance). Tables are cached per process by their parameters.
+interpolation tolerance). Tables are cached per process by their parameters, and between
+processes in a file beside this module (building skfuzzy's rule graph takes seconds, which every
+campaign worker and every node start paid; :func:`table_cache_path`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import hashlib
 import math
+import os
+import tempfile
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -259,13 +266,59 @@ class FuzzySurface:
         return np.asarray((1.0 - tx) * top + tx * bottom, dtype=float)
 
 
-@functools.lru_cache(maxsize=8)
-def _cached_surface(universe_points: int, table_points: int) -> FuzzySurface:
+def _compute_table(universe_points: int, table_points: int) -> FloatArray:
+    """The three surfaces (n, n, 3) by skfuzzy on the (E, EC) grid of ``table_points``."""
     system = build_control_system(universe_points)
     grid = np.linspace(-1.0, 1.0, table_points)
     e_grid, ec_grid = np.meshgrid(grid, grid, indexing="ij")
     out = skfuzzy_outputs(system, e_grid.ravel(), ec_grid.ravel())
-    return FuzzySurface(grid, out.reshape(table_points, table_points, len(OUTPUTS)))
+    return out.reshape(table_points, table_points, len(OUTPUTS))
+
+
+def table_cache_path(universe_points: int, table_points: int) -> Path:
+    """Where a computed table is kept between processes: beside this module in
+    ``__pycache__`` (as Numba keeps its machine code), named by the parameters and a digest of
+    this module's source and skfuzzy's version, so that any change of the rules, the terms or
+    the library computes a new one."""
+    source = Path(__file__)
+    digest = hashlib.sha256(source.read_bytes() + fuzz.__version__.encode()).hexdigest()[:16]
+    name = f"fuzzy_table_u{universe_points}_t{table_points}_{digest}.npy"
+    return source.parent / "__pycache__" / name
+
+
+def _store_table(path: Path, table: FloatArray) -> None:
+    """Keep ``table`` at ``path`` if the folder can be written (else nothing): written whole to
+    a temporary file, then renamed, since campaign workers may race to store the same table."""
+    temporary: Path | None = None
+    try:
+        path.parent.mkdir(exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".npy", delete=False) as f:
+            temporary = Path(f.name)
+            np.save(f, table, allow_pickle=False)
+        os.replace(temporary, path)
+    except OSError:
+        if temporary is not None:
+            with contextlib.suppress(OSError):
+                temporary.unlink(missing_ok=True)
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_surface(universe_points: int, table_points: int) -> FuzzySurface:
+    """Computed once per machine (skfuzzy builds its rule graph for seconds), then loaded from
+    :func:`table_cache_path`; a cache that cannot be read or written is computed instead."""
+    path = table_cache_path(universe_points, table_points)
+    shape = (table_points, table_points, len(OUTPUTS))
+    table: FloatArray | None = None
+    try:
+        loaded = np.load(path, allow_pickle=False)
+        if loaded.shape == shape and loaded.dtype == np.float64:
+            table = loaded
+    except (OSError, ValueError):
+        table = None
+    if table is None:
+        table = _compute_table(universe_points, table_points)
+        _store_table(path, table)
+    return FuzzySurface(np.linspace(-1.0, 1.0, table_points), table)
 
 
 def fuzzy_surface(params: FuzzyParams) -> FuzzySurface:

@@ -78,6 +78,9 @@ class SaturationMonitor:
             raise ValueError(f"dt_s must be positive and finite, got {dt_s!r}")
         self.limits = limits
         self.dt_s = dt_s
+        # The bounds once, not two new arrays per test (the tests run every control period).
+        self._lower = limits.lower
+        self._upper = limits.upper
         self._max_step_rad = limits.surface_rate_limit_radps * dt_s
         self._prev: FloatArray | None = None
         self.ticks = 0
@@ -91,7 +94,7 @@ class SaturationMonitor:
 
     def magnitude_exceeded(self, u: FloatArray) -> bool:
         """True when any component of ``u`` (4,) lies outside its magnitude limit."""
-        return bool(np.any(u < self.limits.lower) or np.any(u > self.limits.upper))
+        return bool((u < self._lower).any() or (u > self._upper).any())
 
     def rate_exceeded(self, u: FloatArray) -> bool:
         """True when a surface request moves farther than one rate-limited step from the previous
@@ -99,13 +102,13 @@ class SaturationMonitor:
         if self._prev is None:
             return False
         step = np.abs(u[:3] - self._prev[:3])
-        return bool(np.any(step > self._max_step_rad * (1.0 + RATE_TEST_RELATIVE_SLACK)))
+        return bool((step > self._max_step_rad * (1.0 + RATE_TEST_RELATIVE_SLACK)).any())
 
     def update(self, command: ActuatorCommand) -> bool:
         """Test one request, remember it, count it; returns True when it saturates."""
         u = command.as_array()
         saturated = self.magnitude_exceeded(u) or self.rate_exceeded(u)
-        self._prev = self.limits.clip(u)
+        self._prev = np.clip(u, self._lower, self._upper)
         self.ticks += 1
         self.saturated_ticks += int(saturated)
         return saturated
