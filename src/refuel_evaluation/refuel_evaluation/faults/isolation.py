@@ -1,7 +1,7 @@
 """Suite 9: isolation of graphs from each other and from foreign publishers.
 
 Real graphs (``refuel mission``, the PID docking phase, in subprocesses through the ``refuel``
-executable, so this package imports nothing of the launcher), all three of a trial at once:
+executable, so this package imports nothing of the launcher), three per trial:
 
 * **two domains at once**: graph A on one domain and graph B on another; a foreign node on
   A's domain (no run identity: run_id 0) answers every receiver state with commands on
@@ -10,11 +10,11 @@ executable, so this package imports nothing of the launcher), all three of a tri
   with the other graph's run identity; each trajectory must equal its in-process run to
   :data:`SAME_TRAJECTORY_TOL_M` (so no foreign message acted), and the sim's ``/diagnostics``
   in bag A must count every foreign command as refused (``foreign_run``).
-* **two graphs on one domain**: graph D is started on A's domain at the same moment; the
-  domain check must make exactly one of A and D give way with exit status 5
-  (``EXIT_DOMAIN_BUSY``) naming the domain, leaving no bag or one marked ``domain_busy``
-  (never a run's result), while the other flies undisturbed (the checks above, for whichever
-  of the two flew).
+* **two graphs on one domain**: graph D is started on A's domain as soon as A's sim process is
+  up (so D's domain check runs while A starts or flies); it must make exactly one of A and D
+  give way with exit status 5 (``EXIT_DOMAIN_BUSY``) naming the domain, leaving no bag or one
+  marked ``domain_busy`` (never a run's result), while the other flies undisturbed (the checks
+  above, for whichever of the two flew).
 """
 
 from __future__ import annotations
@@ -63,6 +63,10 @@ TRIALS = {Profile.QUICK: 1, Profile.FULL: 10}
 CONTROLLER = "pid"
 #: Simulated time of each graph [s].
 TIME_LIMIT_S = 4.0
+#: D is started when A's launcher logs this (A's sim process is up; D then listens while A
+#: starts or flies, and gives way before starting anything, or, when both start together,
+#: one of the two yields).
+D_START_MARKER = "started sim_node"
 #: Graph and in-process runs may differ only by floating-point summation order [m].
 SAME_TRAJECTORY_TOL_M = 1e-9
 #: Longest wait for a launch [s] (generous: graphs on a loaded 2-core machine start slowly).
@@ -179,14 +183,15 @@ def trajectory_error_m(bag: Path, seed: int, time_limit_s: float) -> float:
     return float(np.max(np.abs(local.rel_tanker_m - graph.rel_tanker_m)))
 
 
-def _drain(proc: subprocess.Popen[str], lines: list[str], ready: threading.Event) -> None:
-    """Read a launch's output to its end (so it never blocks on a full pipe); set ``ready`` at
-    its "graph ready" line."""
+def _drain(proc: subprocess.Popen[str], lines: list[str], seen: threading.Event,
+           marker: str) -> None:
+    """Read a launch's output to its end (so it never blocks on a full pipe); set ``seen`` at
+    the first line holding ``marker``."""
     assert proc.stdout is not None
     for line in proc.stdout:
         lines.append(line)
-        if "graph ready" in line:
-            ready.set()
+        if marker in line:
+            seen.set()
 
 
 def yielded_outcome(bag: Path) -> str | None:
@@ -214,13 +219,21 @@ def isolation_trial(root: Path, seed: int) -> dict[str, Any]:
     figures: dict[str, Any] = {"domains": list(domains), "problems": problems}
     with contextlib.ExitStack() as stack:
         intruder = stack.enter_context(intruding(domains[0]))
-        procs = {name: stack.enter_context(
-            launched(_mission_cmd(s, bags[name], TIME_LIMIT_S), domain, root))
-            for name, (s, domain) in plan.items()}
-        readers = [threading.Thread(target=_drain, args=(procs[n], logs[n], threading.Event()),
-                                    daemon=True) for n in plan]
-        for reader in readers:
-            reader.start()
+        procs: dict[str, subprocess.Popen[str]] = {}
+        readers: list[threading.Thread] = []
+        sim_started = threading.Event()
+        for name in ("A", "B", "D"):
+            if name == "D" and not sim_started.wait(LAUNCH_TIMEOUT_S):
+                problems.append("graph A never started its sim; D not tried")
+                break
+            s, domain = plan[name]
+            procs[name] = stack.enter_context(
+                launched(_mission_cmd(s, bags[name], TIME_LIMIT_S), domain, root))
+            readers.append(threading.Thread(
+                target=_drain, daemon=True,
+                args=(procs[name], logs[name],
+                      sim_started if name == "A" else threading.Event(), D_START_MARKER)))
+            readers[-1].start()
         for name, proc in procs.items():
             try:
                 proc.wait(timeout=LAUNCH_TIMEOUT_S)
@@ -230,11 +243,13 @@ def isolation_trial(root: Path, seed: int) -> dict[str, Any]:
                 proc.wait()
         for reader in readers:
             reader.join(timeout=10)
-    exits = {name: proc.returncode for name, proc in procs.items()}
+    if "D" not in procs:
+        return figures
+    # -1: never started (D when A's sim never came up).
+    exits = {name: procs[name].returncode if name in procs else -1 for name in plan}
     figures["exit"] = exits
     figures["intruder_sent"] = dict(intruder.sent)
-    one_domain = sorted(("A", "D"), key=lambda n: exits[n])
-    flown, yielded = one_domain
+    flown, yielded = sorted(("A", "D"), key=lambda n: abs(exits[n]))
     if exits["B"] != 0:
         problems.append(f"graph B exit {exits['B']}: {''.join(logs['B'])[-LOG_TAIL_CHARS:]}")
     if exits[flown] != 0 or exits[yielded] != EXIT_DOMAIN_BUSY:
@@ -243,6 +258,8 @@ def isolation_trial(root: Path, seed: int) -> dict[str, Any]:
                         f"{''.join(logs['A'] + logs['D'])[-LOG_TAIL_CHARS:]}")
     else:
         figures["gave_way"] = yielded
+        figures["gave_way_before_starting"] = not any(
+            "started sim_node" in line for line in logs[yielded])
         if f"ROS_DOMAIN_ID={domains[0]}" not in "".join(logs[yielded]):
             problems.append(f"graph {yielded}'s refusal does not name the domain")
         outcome = yielded_outcome(bags[yielded])
