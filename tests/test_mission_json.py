@@ -160,3 +160,28 @@ def test_mission_writes_the_approach_and_timeline_plots(
     assert picture.modes[1].t0_s >= picture.crossing_t_s
     assert not picture.breakaway_reason and math.isnan(picture.breakaway_t_s)
     assert len(picture.throttle) == len(picture.command_t_s) > 0
+
+
+#: The streams every step of a docking-phase mission publishes (the AMPC flies it).
+STEP_STREAMS = ("/receiver/state", "/receiver/odom", "/tanker/odom", "/drogue/state",
+                "/drogue_pose", "/ampc/actuator_cmd", "/ampc/diagnostics",
+                "/receiver/actuator_cmd", "/refuel/mode")
+
+
+def test_the_bag_holds_every_stream_from_step_zero(docked: tuple[dict[str, Any], Path]) -> None:
+    """The run's writers keep their history for readers that match them late (qos.RUN_STREAM,
+    transient-local), so the recorder gets each stream from its first message even when a
+    writer learns of the recorder's reader after the go (it lost the first 0.1-0.4 s of some
+    streams on a loaded machine before)."""
+    from refuel_recording.bag_reader import open_bag
+
+    _, bag = docked
+    with open_bag(bag) as b:
+        receiver_steps = sorted(int(m.message.step) for m in b.messages(topics=["/receiver/state"]))
+        assert receiver_steps == list(range(len(receiver_steps)))
+        for topic in STEP_STREAMS:
+            stamps = [m.message.header.stamp for m in b.messages(topics=[topic])]
+            assert stamps, topic
+            first_s = min(s.sec + s.nanosec * 1e-9 for s in stamps)
+            assert first_s == 0.0, f"{topic} starts at {first_s} s"
+            assert len(stamps) >= len(receiver_steps), topic

@@ -25,7 +25,7 @@ from refuel_evaluation.metrics import rejections_from_bag, trace_from_bag
 from refuel_graph.executor import Executor
 from refuel_graph.runtime import Node
 from refuel_graph.testing import pick_domain_id
-from refuel_mission.inprocess import run_docking
+from refuel_mission.inprocess import run_docking, run_mission
 from refuel_mission.registry import make_controller
 from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, AircraftState, DrogueState
 
@@ -115,15 +115,22 @@ def test_foreign_writers_never_fly_the_receiver(tmp_path: Path) -> None:
     assert "rejected inputs:" in proc.stdout
 
 
+#: Simulated time of the first graph of the domain-busy test [s]: the SAC rendezvous from the
+#: observation area, stopped by the time limit before any handover (about 15 s) so that it
+#: cannot end early (a docking-phase run can end at its first crossing), and so that it still
+#: flies while the second launch starts and looks at the domain (several seconds of wall time).
+BUSY_FIRST_LIMIT_S = 12.0
+
+
 def test_a_second_graph_on_the_domain_refuses_to_start(tmp_path: Path) -> None:
     """Two ``refuel mission`` runs on one domain, the second started once the first flies:
     the first flies on undisturbed (its trajectory is the in-process one), the second exits
     with EXIT_DOMAIN_BUSY naming the domain and records nothing."""
     domain = pick_domain_id()
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    limit = f"time_limit_s:={TIME_LIMIT_S * 2}"
-    first_cmd = [sys.executable, "-m", "refuel_bringup.cli", "mission", "default", "--seed",
-                 str(SEED), "--controller", "pid", "-p", limit, "--out", str(tmp_path / "first")]
+    first_limit = f"time_limit_s:={BUSY_FIRST_LIMIT_S}"
+    first_cmd = [sys.executable, "-m", "refuel_bringup.cli", "mission", "full", "--seed",
+                 str(SEED), "-p", first_limit, "--out", str(tmp_path / "first")]
     first = subprocess.Popen(first_cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True)
     try:
@@ -133,7 +140,8 @@ def test_a_second_graph_on_the_domain_refuses_to_start(tmp_path: Path) -> None:
                 break
         second = subprocess.run(
             [sys.executable, "-m", "refuel_bringup.cli", "mission", "default", "--seed", "3",
-             "--controller", "pid", "-p", limit, "--out", str(tmp_path / "second")],
+             "--controller", "pid", "-p", f"time_limit_s:={TIME_LIMIT_S}", "--out",
+             str(tmp_path / "second")],
             cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120,
         )
         rest, _ = first.communicate(timeout=240)
@@ -145,10 +153,10 @@ def test_a_second_graph_on_the_domain_refuses_to_start(tmp_path: Path) -> None:
     assert not (tmp_path / "second").exists()
     assert first.returncode == 0, rest[-3000:]
     graph = trace_from_bag(tmp_path / "first")
-    scenario = load_scenario(
-        "default", (f"seed:={SEED}", "docking_controller:=pid", limit)
-    )
-    local = run_docking(scenario, make_controller("pid", scenario))
+    scenario = load_scenario("full", (f"seed:={SEED}", first_limit))
+    local = run_mission(scenario, make_controller("ampc", scenario),
+                        make_controller("sac", scenario))
+    assert not local.trace.crossed and local.trace.t_s[-1] >= BUSY_FIRST_LIMIT_S - 0.05
     assert np.max(np.abs(local.trace.rel_tanker_m - graph.rel_tanker_m)) < SAME_TRAJECTORY_TOL_M
 
 

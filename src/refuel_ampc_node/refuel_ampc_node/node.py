@@ -45,7 +45,9 @@ class AmpcNode:
     def __init__(self, argv: Sequence[str]) -> None:
         self.node = Node(NODE_NAME, argv)
         self.controller = AmpcController(self.node.declare_parameters(AmpcParams))
-        self.pub_diag = self.node.create_publisher(SolverStatus, "/ampc/diagnostics", qos.DEFAULT)
+        self.pub_diag = self.node.create_publisher(
+            SolverStatus, "/ampc/diagnostics", qos.RUN_STREAM
+        )
         self.host = ControllerHost(
             self.node, self.controller, "ampc", extra_outputs=self._diagnostics
         )

@@ -75,22 +75,22 @@ class DrogueNode:
         )
         n = self.node
         self.pub_pose = n.create_publisher(
-            "geometry_msgs/msg/PoseStamped", "/drogue_pose", qos.DEFAULT
+            "geometry_msgs/msg/PoseStamped", "/drogue_pose", qos.RUN_STREAM
         )
         self.pub_state = n.create_publisher(
-            "refuel_msgs/msg/DrogueState", "/drogue/state", qos.DEFAULT
+            "refuel_msgs/msg/DrogueState", "/drogue/state", qos.RUN_STREAM
         )
         # The drogue as the controllers see it, only when it differs from the truth (the
         # launch remaps the controllers' /drogue/state onto it).
         self.pub_measured = (
             None
             if self.navigation.is_truth
-            else n.create_publisher("refuel_msgs/msg/DrogueState", MEASURED_TOPIC, qos.DEFAULT)
+            else n.create_publisher("refuel_msgs/msg/DrogueState", MEASURED_TOPIC, qos.RUN_STREAM)
         )
         self.pub_event = n.create_publisher(
-            "refuel_msgs/msg/DockingEvent", "/refuel/event", qos.DEFAULT
+            "refuel_msgs/msg/DockingEvent", "/refuel/event", qos.RUN_STREAM
         )
-        self.pub_tf = n.create_publisher(TFMessage, "/tf", qos.DEFAULT)
+        self.pub_tf = n.create_publisher(TFMessage, "/tf", qos.RUN_STREAM)
         self.outputs = StepOutputs(n.run_id)
         self.gate = InputGate(n)
         self.reporter = RejectionReporter(n, self.gate.counts)

@@ -60,7 +60,7 @@ class ControllerHost:
         self._receiver: dict[int, tuple[float, AircraftRecord | None]] = {}
         self._drogue: dict[int, DrogueRecord | None] = {}
         self.pub_cmd = node.create_publisher(
-            ActuatorCommand, f"/{source}/actuator_cmd", qos.DEFAULT
+            ActuatorCommand, f"/{source}/actuator_cmd", qos.RUN_STREAM
         )
         node.create_subscription(AircraftState, RECEIVER_TOPIC, self._on_receiver, qos.DEFAULT)
         node.create_subscription(DrogueState, DROGUE_TOPIC, self._on_drogue, qos.DEFAULT)

@@ -128,7 +128,7 @@ class RejectionReporter:
         self.counts = counts
         self.sim_time_s = 0.0
         self._sent_version = -1
-        self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos.DEFAULT)
+        self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, qos.RUN_STREAM)
         node.create_timer(REPORT_PERIOD_S, self._on_tick)
         node.add_shutdown_callback(self.publish)
 

@@ -43,6 +43,10 @@ CLOCK_DEPTH = 1
 TRANSIENT_LOCAL_DEPTH = 1
 PARAMETER_EVENTS_DEPTH = 1000
 ROSOUT_DEPTH = 1000
+#: History a run's stream keeps for late-matching readers: 20 s of 50 Hz lockstep steps, fifty
+#: times the longest discovery gap seen between a writer and the recorder's reader (0.42 s on a
+#: 2-core machine at load 9); at most about 1 MB for the largest message (a drogue state).
+RUN_STREAM_DEPTH = 1000
 #: rcl's /rosout lifespan (rcl/src/rcl/logging_rosout.c, Jazzy): 10 s.
 ROSOUT_LIFESPAN_S = 10.0
 
@@ -306,6 +310,14 @@ CLOCK = QosProfile(reliability=Reliability.BEST_EFFORT, depth=CLOCK_DEPTH)
 CLOCK_PUBLISHER = QosProfile(depth=CLOCK_DEPTH)
 #: rclcpp::QoS(1).transient_local() (e.g. tf2's /tf_static): reliable, transient-local, last 1.
 TRANSIENT_LOCAL = QosProfile(durability=Durability.TRANSIENT_LOCAL, depth=TRANSIENT_LOCAL_DEPTH)
+#: What a node of a run offers on its per-step streams: reliable, transient-local, keep-last
+#: RUN_STREAM_DEPTH. A reader that matches the writer late (the recorder, ``ros2 bag record``)
+#: and asks for transient-local still gets the run from its first step: discovery is
+#: per participant, so a writer may learn of a reader some time after the reader (and the
+#: launcher) saw the writer, and a volatile writer sends nothing to a reader it does not know
+#: yet. Volatile readers (the lockstep nodes, ``ros2 topic echo``) match it and get live data
+#: only, exactly as from DEFAULT.
+RUN_STREAM = QosProfile(durability=Durability.TRANSIENT_LOCAL, depth=RUN_STREAM_DEPTH)
 #: rmw_qos_profile_services_default: reliable, volatile, keep-last 10.
 SERVICES_DEFAULT = QosProfile()
 #: rmw_qos_profile_parameter_events: reliable, volatile, keep-last 1000.
@@ -324,6 +336,7 @@ PROFILES: dict[str, QosProfile] = {
     "clock": CLOCK,
     "clock_publisher": CLOCK_PUBLISHER,
     "transient_local": TRANSIENT_LOCAL,
+    "run_stream": RUN_STREAM,
     "services_default": SERVICES_DEFAULT,
     "parameter_events": PARAMETER_EVENTS,
     "rosout": ROSOUT,

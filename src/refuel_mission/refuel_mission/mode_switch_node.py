@@ -88,9 +88,9 @@ class ModeSwitchNode:
         self.switch = ModeSwitch(p.switch)
         self.switch.mode = p.start_mode
         n = self.node
-        self.pub_cmd = n.create_publisher(ActuatorCommand, "/receiver/actuator_cmd", qos.DEFAULT)
-        self.pub_mode = n.create_publisher(ModeStatus, "/refuel/mode", qos.DEFAULT)
-        self.pub_event = n.create_publisher(DockingEvent, "/refuel/event", qos.DEFAULT)
+        self.pub_cmd = n.create_publisher(ActuatorCommand, "/receiver/actuator_cmd", qos.RUN_STREAM)
+        self.pub_mode = n.create_publisher(ModeStatus, "/refuel/mode", qos.RUN_STREAM)
+        self.pub_event = n.create_publisher(DockingEvent, "/refuel/event", qos.RUN_STREAM)
         self.outputs = StepOutputs(n.run_id)
         self.gate = InputGate(n)
         self.reporter = RejectionReporter(n, self.gate.counts)

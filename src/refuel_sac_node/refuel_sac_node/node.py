@@ -60,7 +60,7 @@ class SacNode:
         tanker = TankerTrack(track_rad=params.tanker_track_rad)
         self.controller = SacRendezvousController(load_policy(params.policy_path), params, tanker)
         self.pub_guidance = self.node.create_publisher(
-            GuidanceCommand, "/guidance/cmd", qos.DEFAULT
+            GuidanceCommand, "/guidance/cmd", qos.RUN_STREAM
         )
         self.host = ControllerHost(
             self.node, self.controller, "sac", extra_outputs=self._guidance

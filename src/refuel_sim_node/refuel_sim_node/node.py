@@ -83,11 +83,12 @@ class SimNode:
         n = self.node
         self.pub_clock = n.create_publisher(Clock, "/clock", qos.CLOCK_PUBLISHER)
         self.pub_state = n.create_publisher(
-            "refuel_msgs/msg/AircraftState", "/receiver/state", qos.DEFAULT
+            "refuel_msgs/msg/AircraftState", "/receiver/state", qos.RUN_STREAM
         )
-        self.pub_odom = n.create_publisher("nav_msgs/msg/Odometry", "/receiver/odom", qos.DEFAULT)
-        self.pub_tanker = n.create_publisher("nav_msgs/msg/Odometry", "/tanker/odom", qos.DEFAULT)
-        self.pub_tf = n.create_publisher(TFMessage, "/tf", qos.DEFAULT)
+        odometry = "nav_msgs/msg/Odometry"
+        self.pub_odom = n.create_publisher(odometry, "/receiver/odom", qos.RUN_STREAM)
+        self.pub_tanker = n.create_publisher(odometry, "/tanker/odom", qos.RUN_STREAM)
+        self.pub_tf = n.create_publisher(TFMessage, "/tf", qos.RUN_STREAM)
         self.gate = InputGate(n)
         self.reporter = RejectionReporter(n, self.gate.counts)
         n.create_subscription(DrogueState, DROGUE_TOPIC, self._on_drogue, qos.DEFAULT)
