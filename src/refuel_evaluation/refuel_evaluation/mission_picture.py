@@ -116,6 +116,20 @@ def mode_spans(decisions: list[tuple[float, Mode, str]], end_s: float) -> tuple[
     return tuple(spans)
 
 
+def _interpolate_track(t_s: FloatArray, known_t_s: FloatArray, known_m: FloatArray) -> FloatArray:
+    """Positions (T, 3) at ``t_s`` from samples (K,) / (K, 3): linear between samples and, the
+    tanker flying straight and level, extrapolated at the end velocities outside them (a bag
+    recorded by another tool may lack the first or last odometry)."""
+    ref = np.column_stack([np.interp(t_s, known_t_s, known_m[:, i]) for i in range(3)])
+    if len(known_t_s) >= 2:
+        v_start = (known_m[1] - known_m[0]) / (known_t_s[1] - known_t_s[0])
+        v_end = (known_m[-1] - known_m[-2]) / (known_t_s[-1] - known_t_s[-2])
+        before, after = t_s < known_t_s[0], t_s > known_t_s[-1]
+        ref[before] = known_m[0] + (t_s[before] - known_t_s[0])[:, None] * v_start
+        ref[after] = known_m[-1] + (t_s[after] - known_t_s[-1])[:, None] * v_end
+    return ref
+
+
 def picture_from_bag(path: str | Path) -> MissionPicture:
     """Read a mission bag (BagError for an unreadable one, ValueError for one without a single
     step holding both a receiver and a drogue state)."""
@@ -161,7 +175,7 @@ def picture_from_bag(path: str | Path) -> MissionPicture:
         tt = np.array([row[0] for row in tanker])
         tp = np.array([row[1] for row in tanker])
         track = tanker[0][2]
-        ref = np.column_stack([np.interp(t, tt, tp[:, i]) for i in range(3)])
+        ref = _interpolate_track(t, tt, tp)
     else:
         # Without /tanker/odom the picture is relative to the drogue's first position.
         track = 0.0

@@ -40,3 +40,13 @@ def test_wake_cores_are_b0_apart_and_sink_at_w0_over_v(track_rad: float) -> None
     assert np.allclose(cores[:, 0, 2], params.wing_offset_up_m - sink * behind)
     with pytest.raises(ValueError):
         wake_cores_tanker_m(BurnhamHallockWake(tanker, params), tanker, math.nan)
+
+
+def test_tanker_track_is_extrapolated_where_odometry_is_missing() -> None:
+    from refuel_evaluation.mission_picture import _interpolate_track
+
+    v = np.array([120.0, 5.0, 0.0])
+    known_t = np.arange(0.5, 2.0, 0.02)
+    known = known_t[:, None] * v
+    t = np.arange(0.0, 3.0, 0.02)
+    assert np.allclose(_interpolate_track(t, known_t, known), t[:, None] * v)
