@@ -41,7 +41,7 @@ NODE_NAME = "baseline_node"
 #: (position bandwidths 0.4-0.9 rad/s, config/baseline_node.yaml). Not the tuned value: on
 #: tuning seeds 1000-1005 every lead above 0 raised the shipped gains' cost
 #: (experiments/baselines/fair_lead.py, results/fair_lead.md); 0.5 s keeps the predictor in
-#: play, and the report says so (refuel_evaluation.paper).
+#: play, and the fair gains were retuned at it (config/baseline_node_fair.yaml).
 DEFAULT_DROGUE_LEAD_S = 0.5
 #: Longest look-ahead [s]: the AMPC's horizon (20 steps of 0.1 s, paper Table 1).
 MAX_DROGUE_LEAD_S = 2.0

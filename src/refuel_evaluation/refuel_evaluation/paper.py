@@ -201,12 +201,15 @@ TUNING_BUDGETS = {
     "ndi": "gains and bandwidths: the same (1+4)-ES, 32 evaluations, seeds 1000-1005",
     "ampc": "weights, closure, predictor, wave-off: many hand-run studies over two weeks "
             "(experiments/ampc/README.md), on seeds 0-99 as well as tuning seeds 1000+",
-    "fair": "the fair baselines reuse the gains above unchanged; their look-ahead had a 7-point "
-            "grid (0-2 s) on the same tuning seeds 1000-1005 with the gain tuning's cost "
-            "(experiments/baselines/fair_lead.py, results/fair_lead.md): every lead above 0 "
-            "raised the cost of all three, lead 0 (the drogue as measured, in this world) was "
-            "best; the rows fly 0.5 s anyway so that the predictor is in play. Gains and "
-            "look-ahead were not tuned jointly",
+    "fair": "each fair baseline's gains were retuned on the AMPC's drogue estimate (0.5 s "
+            "look-ahead) with the same procedure and budget, started from the shipped gains: "
+            "(1+4)-ES, 32 evaluations, seeds 1000-1005 (refuel_baseline_node/config/"
+            "baseline_node_fair.yaml; mean cost J pid 4.58 -> 3.28, fuzzy_pid 4.16 -> 3.13, ndi "
+            "5.62 -> 4.01, against 3.31, 2.84 and 4.48 for the raw baselines on the same "
+            "seeds). The look-ahead itself was chosen, not tuned: at the shipped gains a "
+            "7-point grid (0-2 s) on the same seeds found every lead above 0 worse than 0 "
+            "(experiments/baselines/fair_lead.py, results/fair_lead.md); 0.5 s keeps the "
+            "predictor in play",
 }
 
 
@@ -628,8 +631,12 @@ def table3_markdown(report: PaperReport) -> str:
 
 
 def fair_lead_s(name: str) -> float:
-    """The look-ahead [s] the fair variant ``name`` flies (its own, else the baselines')."""
-    return float(dict(VARIANTS[name].parameters).get("drogue_lead_s", DEFAULT_DROGUE_LEAD_S))
+    """The look-ahead [s] the fair variant ``name`` flies."""
+    from refuel_core.scenarios import load_scenario
+
+    controller = make_controller(name, load_scenario(WORLD_SCENARIO))
+    lead = getattr(getattr(controller, "estimator", None), "lead_s", None)
+    return float(lead) if lead is not None else DEFAULT_DROGUE_LEAD_S
 
 
 def projected_s(report: PaperReport, runs: int, side_runs: int, workers: int) -> float:
@@ -787,8 +794,9 @@ def report_markdown(report: PaperReport, figures: dict[str, str]) -> str:
             "`*_fair` rows fly each baseline on that same estimate "
             "(`drogue_estimate: filtered_predicted`: the AMPC's filter and predictor, the drogue "
             "tracked where it is predicted to be "
-            + ", ".join(f"{n} {fair_lead_s(n):g} s" for n in fair) + " ahead). The first rows "
-            "are the baselines as the paper describes them.",
+            + ", ".join(f"{n} {fair_lead_s(n):g} s" for n in fair) + " ahead), with their "
+            "gains retuned on it. The first rows are the baselines as the paper describes "
+            "them.",
             "",
             _group_table(report, [*paper_baselines, *fair], None),
             "",

@@ -129,6 +129,8 @@ def test_a_fair_baseline_tracks_the_ampcs_predicted_drogue(scenario: ScenarioPar
     assert np.max(offset) < 2.0  # half a second ahead of a drogue that moves < 1 m/s
     raw = make_controller("pid", scenario)
     assert not isinstance(raw, EstimatedDrogueController)  # the default is unchanged
+    # The fair gains are the ones retuned on the estimate (config/baseline_node_fair.yaml).
+    assert fair.inner.inner.params != raw.params  # type: ignore[attr-defined]
 
 
 def test_a_study_builds_its_own_variant(scenario: ScenarioParams) -> None:

@@ -109,9 +109,12 @@ AMPC_EXTRAS_OFF: tuple[tuple[str, Any], ...] = (
     ("discretisation", "euler"),
     ("closure_gate_window_m", (0.0, 0.0)),
 )
-#: The fair-baseline parameters: the AMPC's drogue filter and predictor, at the baselines'
-#: default look-ahead (drogue_lead_s).
+#: The fair-baseline parameters: the AMPC's drogue filter and predictor (the look-ahead and
+#: the gains retuned on it are in :data:`FAIR_CONFIG_FILE`).
 _FAIR = ((DROGUE_ESTIMATE_PARAMETER, "filtered_predicted"),)
+#: The fair baselines' gains, retuned on the AMPC's drogue estimate with the budget of the
+#: shipped gains (refuel_baseline_node/config/baseline_node_fair.yaml, its header).
+FAIR_CONFIG_FILE = "baseline_node_fair.yaml"
 
 #: Built-in variants by name (module docstring).
 VARIANTS: dict[str, ControllerVariant] = {
@@ -131,7 +134,8 @@ VARIANTS: dict[str, ControllerVariant] = {
             "discretisation, incremental observer, QP with the paper's constraints; no drogue "
             "predictor, wave-off, LTV horizon, bank feedforward, affine term or closure gate"),
         *(ControllerVariant(f"{b}_fair", b, _FAIR,
-                            f"{b} on the AMPC's drogue estimate (filter and predictor)")
+                            f"{b} on the AMPC's drogue estimate (filter and predictor), "
+                            "gains retuned on it", (FAIR_CONFIG_FILE,))
           for b in ("pid", "fuzzy_pid", "ndi")),
         ControllerVariant("pid_no_anti_windup", "pid", (("pid.anti_windup", "off"),),
                           "PID with its anti-windup off (the windup of paper §5.3.2)"),
