@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 from refuel_evaluation.paper import (
@@ -99,8 +100,9 @@ def test_the_json_has_every_controller_with_the_papers_figures(
                                               ("seed_base", -1), ("workers", 0),
                                               ("time_limit_s", 0.0)])
 def test_a_bad_configuration_names_its_field(field: str, value: float) -> None:
+    kwargs: dict[str, Any] = {field: value}
     with pytest.raises(ValueError, match=field):
-        PaperReportConfig(**{field: value})
+        PaperReportConfig(**kwargs)
 
 
 def test_fair_baselines_and_ablations_fly_at_most_fifty_runs_by_default() -> None:
