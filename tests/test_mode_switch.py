@@ -199,3 +199,19 @@ def test_capture_plane_follows_the_drogue_axis() -> None:
     level = drogue_with_axis(0.02, np.array([-1.0, 0.0, 0.0]))
     d = ms.update(0.02, probe, vel, level, 0.0, commands(0.02))
     assert d.mode is Mode.BREAKAWAY and d.reason == "probe_past_drogue_plane"
+
+
+def test_a_controller_that_never_speaks_is_broken_away_from() -> None:
+    """In real time the switch may decide before the active controller's first command; it
+    waits first_command_timeout_s for it, then breaks away (stale command)."""
+    params = ModeSwitchParams(first_command_timeout_s=0.5)
+    ms = ModeSwitch(params)
+    ms.mode = Mode.DOCKING
+    vel = np.array([121.0, 0.0, 0.0])
+    only_sac = {"sac": StampedCommand(0.0, SAC_CMD)}
+    for k in range(25):
+        t = 0.02 * k
+        d = ms.update(t, probe_behind(9.0), vel, drogue(t), 0.0, only_sac)
+        assert d.mode is Mode.DOCKING and d.command is None
+    d = ms.update(0.52, probe_behind(9.0), vel, drogue(0.52), 0.0, only_sac)
+    assert d.mode is Mode.BREAKAWAY and d.reason == "command_stale"

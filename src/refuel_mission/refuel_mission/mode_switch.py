@@ -49,6 +49,11 @@ from refuel_core.rejections import RejectCause, command_problem
 
 FloatArray = npt.NDArray[np.float64]
 
+#: How long the switch waits for the active controller's first command in real time [s]: a
+#: controller's first solve and its discovery of the receiver stream take a few hundred
+#: milliseconds on a loaded machine (0.72 s seen once); after that the plant has flown its
+#: initial command long enough.
+FIRST_COMMAND_TIMEOUT_S = 1.0
 #: Failed MPC cycles in a row that end the approach (runtime-assurance practice: a fallback
 #: plan may bridge a few failed solves, not a persistent failure; issue 18 asks for 5).
 FAILED_CYCLES_LIMIT = 5
@@ -127,6 +132,12 @@ class ModeSwitchParams:
     stale_after_s: float = param(
         STREAM_STALE_AFTER_S, "age after which a command or drogue stream is stale [s]", low=0.0
     )
+    first_command_timeout_s: float = param(
+        FIRST_COMMAND_TIMEOUT_S,
+        "time from the first decision within which the active controller must have sent a "
+        "command [s]",
+        low=0.0,
+    )
     max_docking_range_m: float = param(
         30.0, "range from the drogue beyond which a docking approach is abandoned [m]", low=1.0
     )
@@ -200,6 +211,9 @@ class ModeSwitch:
         self.reason = BreakawayReason.NONE
         self._failed_ticks = 0
         self.rejected_commands = 0
+        # Age-clock time of the first decision [s]: the active controller must have spoken
+        # within first_command_timeout_s of it (None: no decision yet).
+        self._first_decision_s: float | None = None
 
     def reset(self) -> None:
         """Start a new run in RENDEZVOUS."""
@@ -208,6 +222,7 @@ class ModeSwitch:
         self._failed_ticks = 0
         self.rejected_commands = 0
         self.last_valid_command = None
+        self._first_decision_s = None
 
     def notify_contact(self) -> None:
         """The drogue reported a successful capture: hold CONTACT."""
@@ -323,6 +338,13 @@ class ModeSwitch:
         active = self._active_name()
         latest = commands.get(active)
         if latest is None:
+            # Lockstep never decides without the step's commands; in real time a controller
+            # that never speaks (dead, or deaf to the receiver) must not leave the plant on its
+            # last command for ever.
+            if self._first_decision_s is None:
+                self._first_decision_s = age_now_s
+            elif age_now_s - self._first_decision_s > p.first_command_timeout_s:
+                self._breakaway(BreakawayReason.COMMAND_STALE)
             return
         problem = command_problem(latest.command)
         if problem is not None:
