@@ -6,7 +6,10 @@ dominate):
 * ``wind_eval_us_25pts`` / ``wind_eval_us_10pts``: the composite field (wake + paper-level
   Dryden turbulence), validated, at 25 points (a hose) and 10 points (plant CG + span) [us];
 * ``wake_eval_us_25pts``, ``dryden_eval_us_25pts``: one source alone, validated [us];
-* ``dryden_build_ms``: synthesising the default 131 km turbulence field [ms].
+* ``dryden_build_ms``: synthesising the default 131 km turbulence field [ms];
+* ``wind_field_build_ms``: building the default field (wake + turbulence) [ms];
+* ``wind_kernels_load_ms``: loading the compiled evaluation kernels from Numba's cache (or
+  compiling them when there is none), once per process, before the first field [ms].
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from collections.abc import Callable
 import numpy as np
 
 from refuel_core.tanker import TankerTrack
+from refuel_core.wind import kernels
 from refuel_core.wind.dryden import DrydenParams, DrydenTurbulence
 from refuel_core.wind.field import WindFieldParams, build_wind_field
 from refuel_core.wind.wake import BurnhamHallockWake
@@ -59,6 +63,9 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
     calls, batches = (500, 5) if quick else (2000, 25)
     tanker = TankerTrack()
     start = time.perf_counter()
+    kernels.compile_kernels()
+    kernels_ms = (time.perf_counter() - start) * 1e3
+    start = time.perf_counter()
     field = build_wind_field(WindFieldParams(), tanker)
     build_ms = (time.perf_counter() - start) * 1e3
     wake = field.find_source(BurnhamHallockWake)
@@ -84,4 +91,5 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
         ),
         "dryden_build_ms": dryden_build_ms,
         "wind_field_build_ms": build_ms,
+        "wind_kernels_load_ms": kernels_ms,
     }

@@ -10,7 +10,9 @@ this module holds the single implementation of the per-substep arithmetic, compi
 * :func:`rattle_velocities` - RATTLE's velocity half (second half-kick, velocity projection,
   link tensions);
 * :func:`solve_tridiagonal` - Gaussian elimination with partial pivoting, the algorithm of
-  LAPACK's ``dgtsv`` (Anderson et al., *LAPACK Users' Guide*, 3rd ed., SIAM 1999).
+  LAPACK's ``dgtsv`` (Anderson et al., *LAPACK Users' Guide*, 3rd ed., SIAM 1999);
+* :func:`march_equilibrium` - the static equilibrium's march from the drogue to the attach
+  point (a run's start: about 1,000 small fixed-point iterations).
 
 Why compiled: interpreted, one substep is about 60 NumPy calls on (21, 3) arrays and two or three
 LAPACK calls; their per-call overhead, not the arithmetic, was most of the hose's 0.2 ms per
@@ -375,6 +377,51 @@ def rattle_velocities(x: Any, x_new: Any, v: Any, wind_new: Any, weight: Any, w:
     return True
 
 
+@numba.njit(cache=True)
+def _link_drag(u_link: Any, e: Any, kn_link: float, kt_link: float) -> Any:
+    """Drag (3,) [N] of one link of direction ``e`` (3,) in the relative air ``u_link`` (3,)."""
+    ut = np.dot(u_link, e)
+    un_vec = u_link - ut * e
+    un = math.sqrt(np.dot(un_vec, un_vec))
+    return kn_link * un * un_vec + kt_link * abs(ut) * ut * e
+
+
+@numba.njit(cache=True)
+def march_equilibrium(u_nodes: Any, e_guess: Any, masses: Any, gravity: Any, kn_link: float,
+                      kt_link: float, kd: float, inner_iterations: int, direction_tol: float,
+                      e_out: Any, tensions_out: Any) -> float:
+    """Link directions (N, 3) into ``e_out`` and tensions (N,) [N] into ``tensions_out`` that
+    balance the loads, marching from the drogue to the attach point; returns the drogue's drag
+    [N]. ``u_nodes`` (N+1, 3): the steady relative air at each mass [m/s]; ``e_guess`` (N, 3):
+    the first directions; ``masses`` (N+1,) [kg]; ``gravity`` (3,) [m/s^2] NED.
+
+    Below link k the external loads sum to T_k e_k, which depends on e_k only through half the
+    link's own drag: a fixed point in e_k, iterated until the direction changes by less than
+    ``direction_tol`` (at most ``inner_iterations`` times). Dot products are BLAS's, as NumPy's
+    ``@`` on vectors."""
+    n = e_guess.shape[0]
+    e_out[:, :] = e_guess
+    u_d = u_nodes[n].copy()
+    drogue_drag = kd * math.sqrt(np.dot(u_d, u_d)) * u_d
+    below = masses[n] * gravity + drogue_drag
+    for k in range(n - 1, -1, -1):
+        u_link = 0.5 * (u_nodes[k + 1] + u_nodes[k])
+        t_vec = below
+        for _ in range(inner_iterations):
+            t_vec = below + 0.5 * _link_drag(u_link, e_out[k].copy(), kn_link, kt_link)
+            e_new = t_vec / math.sqrt(np.dot(t_vec, t_vec))
+            change = np.max(np.abs(e_new - e_out[k]))
+            e_out[k] = e_new
+            if change < direction_tol:
+                break
+        tensions_out[k] = math.sqrt(np.dot(t_vec, t_vec))
+        link_drag = _link_drag(u_link, e_out[k].copy(), kn_link, kt_link)
+        below = below + link_drag
+        if k > 0:
+            below = below + masses[k] * gravity
+    return math.sqrt(np.dot(drogue_drag, drogue_drag))
+
+
 _compiled = threading.Event()
 _compile_lock = threading.Lock()
 
@@ -402,4 +449,6 @@ def compile_kernels() -> None:
                           point, 1.0, 0.0, active, np.empty((n + 1, 3)), np.empty((n + 1, 3)),
                           np.empty(n))
         solve_tridiagonal(np.ones(n - 1), np.ones(n), np.zeros(n - 1), np.ones(n))
+        march_equilibrium(zeros3 + 1.0, x[1:] - x[:-1], w, point, 1.0, 1.0, 1.0, 1, 0.0,
+                          np.empty((n, 3)), np.empty(n))
         _compiled.set()

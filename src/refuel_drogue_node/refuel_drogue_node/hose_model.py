@@ -413,40 +413,24 @@ class HoseDrogue:
         return wind
 
     # ------------------------------------------------------------------ equilibrium
-    def _link_drag(self, u_link: FloatArray, e: FloatArray, length: float) -> FloatArray:
-        ut = float(u_link @ e)
-        un_vec = u_link - ut * e
-        un = math.sqrt(float(un_vec @ un_vec))
-        return self._kn_per_m * length * un * un_vec + self._kt_per_m * length * abs(ut) * ut * e
-
     def _march_equilibrium(
         self, u_nodes: FloatArray, e_guess: FloatArray
     ) -> tuple[FloatArray, FloatArray, float]:
-        """Link directions (N, 3) and tensions (N,) balancing the loads, drogue to attach.
+        """Link directions (N, 3) and tensions (N,) balancing the loads, drogue to attach
+        (:func:`refuel_drogue_node.hose_kernels.march_equilibrium`).
 
         ``u_nodes`` (N+1, 3): steady relative air velocity at each mass. Returns also the
         drogue drag [N].
         """
-        n, link_len = self.n_links, self._l
-        u_link = 0.5 * (u_nodes[1:] + u_nodes[:-1])
-        e = e_guess.copy()
-        tensions = np.zeros(n)
-        u_d = u_nodes[-1]
-        drogue_drag = self._kd * math.sqrt(float(u_d @ u_d)) * u_d
-        below = self._m[-1] * _GRAVITY_NED + drogue_drag
-        for k in range(n - 1, -1, -1):
-            t_vec = below
-            for _ in range(_EQ_INNER_ITERATIONS):
-                t_vec = below + 0.5 * self._link_drag(u_link[k], e[k], link_len)
-                e_new = t_vec / math.sqrt(float(t_vec @ t_vec))
-                change = float(np.max(np.abs(e_new - e[k])))
-                e[k] = e_new
-                if change < _EQ_DIRECTION_TOL:
-                    break
-            tensions[k] = math.sqrt(float(t_vec @ t_vec))
-            link_drag = self._link_drag(u_link[k], e[k], link_len)
-            below = below + link_drag + (self._m[k] * _GRAVITY_NED if k > 0 else 0.0)
-        return e, tensions, float(np.linalg.norm(drogue_drag))
+        e = np.empty((self.n_links, 3))
+        tensions = np.empty(self.n_links)
+        drag = hose_kernels.march_equilibrium(
+            np.ascontiguousarray(u_nodes, dtype=np.float64),
+            np.ascontiguousarray(e_guess, dtype=np.float64),
+            self._m, _GRAVITY_NED, self._kn_per_m * self._l, self._kt_per_m * self._l,
+            self._kd, _EQ_INNER_ITERATIONS, _EQ_DIRECTION_TOL, e, tensions,
+        )
+        return e, tensions, float(drag)
 
     def _equilibrium_positions(
         self, attach_ned_m: FloatArray, air_ned_mps: FloatArray, t_s: float, use_wind: bool

@@ -322,3 +322,58 @@ def test_rattle_matches_numpy_in_an_engaged_run(
             np.testing.assert_allclose(forces_out, forces_ref, rtol=RTOL, atol=0.0)
             np.testing.assert_allclose(v_out, proj[0], rtol=RTOL, atol=0.0)
             np.testing.assert_allclose(tension_out, tension_ref, rtol=RTOL, atol=TENSION_ATOL_N)
+
+
+def ref_march_equilibrium(
+    u_nodes: FloatArray, e_guess: FloatArray, masses: FloatArray, gravity: FloatArray,
+    kn_link: float, kt_link: float, kd: float, inner_iterations: int, direction_tol: float,
+) -> tuple[FloatArray, FloatArray, float]:
+    def link_drag(u_link: FloatArray, e: FloatArray) -> FloatArray:
+        ut = float(u_link @ e)
+        un_vec = u_link - ut * e
+        un = math.sqrt(float(un_vec @ un_vec))
+        out: FloatArray = kn_link * un * un_vec + kt_link * abs(ut) * ut * e
+        return out
+
+    n = e_guess.shape[0]
+    u_link = 0.5 * (u_nodes[1:] + u_nodes[:-1])
+    e = e_guess.copy()
+    tensions = np.zeros(n)
+    u_d = u_nodes[-1]
+    drogue_drag = kd * math.sqrt(float(u_d @ u_d)) * u_d
+    below = masses[-1] * gravity + drogue_drag
+    for k in range(n - 1, -1, -1):
+        t_vec = below
+        for _ in range(inner_iterations):
+            t_vec = below + 0.5 * link_drag(u_link[k], e[k])
+            e_new = t_vec / math.sqrt(float(t_vec @ t_vec))
+            change = float(np.max(np.abs(e_new - e[k])))
+            e[k] = e_new
+            if change < direction_tol:
+                break
+        tensions[k] = math.sqrt(float(t_vec @ t_vec))
+        below = below + link_drag(u_link[k], e[k]) + (masses[k] * gravity if k > 0 else 0.0)
+    return e, tensions, float(np.linalg.norm(drogue_drag))
+
+
+def test_march_equilibrium_equals_numpy_at_a_reset(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every march of a reset in the shared field (calm and wind outer iterations)."""
+    kernel: Any = hose_kernels.march_equilibrium
+    calls: list[tuple[Any, ...]] = []
+
+    def spy(*args: Any) -> float:
+        calls.append(tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args))
+        return float(kernel(*args))
+
+    monkeypatch.setattr(hose_kernels, "march_equilibrium", spy)
+    tanker = TankerTrack()
+    hose = HoseDrogue(HoseDrogueParams(), build_wind_field(WindFieldParams(), tanker), tanker)
+    hose.reset(0.0)
+    assert len(calls) > 2
+    for args in calls:
+        e_out, tensions_out = np.empty_like(args[1]), np.empty(args[1].shape[0])
+        drag = kernel(*args[:-2], e_out, tensions_out)
+        e, tensions, drag_ref = ref_march_equilibrium(*args[:-2])
+        np.testing.assert_array_equal(e_out, e)
+        np.testing.assert_array_equal(tensions_out, tensions)
+        assert drag == drag_ref
