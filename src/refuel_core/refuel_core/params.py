@@ -34,8 +34,10 @@ Example::
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import enum
+import functools
 import math
 import re
 import types
@@ -167,9 +169,20 @@ class YamlDumper(yaml.SafeDumper):
     yaml_implicit_resolvers = YamlLoader.yaml_implicit_resolvers
 
 
-def load_yaml(text: str) -> Any:
-    """Parse one YAML document with :class:`YamlLoader` (``yaml.YAMLError`` on bad YAML)."""
+#: Parsed YAML documents kept by their text: every in-process run reads the same parameter
+#: files and overrides again, and parsing them was about a tenth of a second of each run.
+YAML_CACHE_SIZE = 256
+
+
+@functools.lru_cache(maxsize=YAML_CACHE_SIZE)
+def _parse_yaml(text: str) -> Any:
     return yaml.load(text, Loader=YamlLoader)
+
+
+def load_yaml(text: str) -> Any:
+    """Parse one YAML document with :class:`YamlLoader` (``yaml.YAMLError`` on bad YAML); a
+    fresh copy of the cached parse of the same text, so the caller may change it."""
+    return copy.deepcopy(_parse_yaml(text))
 
 
 def dump_yaml(data: Any) -> str:
