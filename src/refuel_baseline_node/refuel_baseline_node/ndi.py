@@ -71,7 +71,12 @@ from refuel_core.records import (
 )
 from refuel_sim_node.rigid_body_model import RigidBodyModel, StateIndex
 
-from refuel_baseline_node.limits import ActuatorLimitParams, SaturationMonitor
+from refuel_baseline_node.limits import (
+    THROTTLE_MAX,
+    THROTTLE_MIN,
+    ActuatorLimitParams,
+    SaturationMonitor,
+)
 from refuel_baseline_node.pid import DEFAULT_DT_S, AntiWindup, PidLoop
 from refuel_baseline_node.reference import (
     DockingReference,
@@ -330,9 +335,12 @@ class NdiController:
         else:
             surfaces = u_meas[0:3] + np.linalg.solve(g_mat, omega_dot_des - omega_dot_meas)
 
-        command = ActuatorCommand(float(surfaces[0]), float(surfaces[1]), float(surfaces[2]),
+        request = ActuatorCommand(float(surfaces[0]), float(surfaces[1]), float(surfaces[2]),
                                   float(throttle))
-        if not command.is_finite():
+        # Throttle within the engine's range, as the PID's (the saturation counts the request).
+        command = ActuatorCommand(request.elevator_rad, request.aileron_rad, request.rudder_rad,
+                                  min(max(request.throttle, THROTTLE_MIN), THROTTLE_MAX))
+        if not request.is_finite():
             self.numerical_faults += 1
             return self._held(ControllerStatus.INVALID_OUTPUT, "non-finite command")
         limit = p.limits.surface_limit_rad
@@ -344,7 +352,7 @@ class NdiController:
             self._rate_int = np.clip(self._rate_int + self._k_wi * rate_err * p.dt_s,
                                      -bound, bound)
         self._saturated_prev = surf_sat or thr_sat
-        saturated = self.monitor.update(command)
+        saturated = self.monitor.update(request)
         self._last = ActuatorCommand.from_array(p.limits.clip(command.as_array()))
         self.last_internals = NdiInternals(a_cmd, phi_cmd, alpha_cmd, rates_cmd, omega_dot_des)
         return ControlOutput(command, ControllerStatus.OK, saturated)

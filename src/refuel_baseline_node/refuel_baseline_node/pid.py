@@ -36,7 +36,11 @@ Anti-windup (:class:`AntiWindup`), selectable per controller, default ``clamping
   T_t = sqrt(T_i T_d) (T_i = kp/ki, T_d = kd/kp; T_t = T_i when kd = 0), or the stated
   ``tracking_time_s`` when positive.
 
-The returned command is what the loops ask for, not clipped (DESIGN §5): the actuators clip.
+The returned surfaces are what the loops ask for, not clipped (DESIGN §5): the actuators clip,
+and the saturation rate counts requests beyond the limits. The throttle is sent within the
+engine's range 0..1 (the X loop's own clip; the saturation flag still counts the request): a
+throttle request outside it means nothing more to the engine, and far outside it (-1.01 seen
+after windup) the mode switch would refuse it as implausible and break away.
 """
 
 from __future__ import annotations
@@ -360,11 +364,13 @@ class PidController:
         yaw = self.loop_yaw.step(receiver.beta_rad, -(r_rate - r_turn), g_yr.kp, g_yr.ki, g_yr.kd)
         self._inner_saturated = {"pitch": pitch.saturated, "roll": roll.saturated}
 
-        command = ActuatorCommand(-pitch.output, -roll.output, -yaw.output, thr.output)
-        if not command.is_finite():
+        request = ActuatorCommand(-pitch.output, -roll.output, -yaw.output, thr.output)
+        if not request.is_finite():
             held = _safe_command(self._last)
             return ControlOutput(held, ControllerStatus.INVALID_OUTPUT, False,
                                  "non-finite command")
-        saturated = self.monitor.update(command)
+        saturated = self.monitor.update(request)
+        command = ActuatorCommand(request.elevator_rad, request.aileron_rad, request.rudder_rad,
+                                  thr.clipped)
         self._last = ActuatorCommand.from_array(self.params.limits.clip(command.as_array()))
         return ControlOutput(command, ControllerStatus.OK, saturated)
