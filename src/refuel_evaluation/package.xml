@@ -11,6 +11,7 @@
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-threadpoolctl-pip</exec_depend>
   <exec_depend>python3-tqdm-pip</exec_depend>
   <exec_depend>refuel_core</exec_depend>
   <exec_depend>refuel_graph</exec_depend>

@@ -4,9 +4,10 @@ and campaign figures.
 Every run is :func:`refuel_evaluation.campaign.run_one`'s (controller built from its name, the
 in-process runner with the full lumped-mass hose, the metrics), in the ``paper`` scenario (the
 docking phase from the 10 m handover point, paper-level turbulence and the tanker's wake), on
-seeds from :data:`FIRST_SEED`. Simulated time is a run's own (runs end when their outcome is
-decided, so seeds differ); the first run of each controller in this process is a warm-up
-(imports, Numba cache loads, the fuzzy tables) and is not timed.
+seeds from :data:`FIRST_SEED`, with one math thread as in a campaign worker. Simulated time is
+a run's own (runs end when their outcome is decided, so seeds differ); the first run of each
+controller in this process is a warm-up (imports, Numba cache loads, the fuzzy tables) and is
+not timed.
 
 Metrics:
 
@@ -28,6 +29,7 @@ import time
 from refuel_core.scenarios import load_scenario
 from refuel_mission.inprocess import run_mission
 from refuel_mission.registry import CONTROLLER_NAMES, make_controller
+from threadpoolctl import threadpool_limits
 
 from refuel_evaluation.campaign import RunResult, map_with_progress, run_one
 
@@ -63,6 +65,20 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
     """Metric name -> value; ``quick`` about 10 s of runs, the full set about a minute (a
     2-core machine)."""
     runs = INPROCESS_RUNS[0] if quick else INPROCESS_RUNS[1]
+    # One math thread, as every campaign worker runs (refuel_core.threads): OpenBLAS's idle
+    # threads would otherwise spin on the other core and the figure would depend on the load.
+    with threadpool_limits(limits=1):
+        out = _inprocess(runs)
+    if not quick:
+        jobs = [(c, FIRST_SEED + k) for c in CONTROLLER_NAMES for k in range(CAMPAIGN_RUNS)]
+        start = time.perf_counter()
+        map_with_progress(_campaign_job, jobs, CAMPAIGN_WORKERS, "bench campaign", False)
+        out["campaign_s_per_run"] = (time.perf_counter() - start) / len(jobs)
+    return out
+
+
+def _inprocess(runs: int) -> dict[str, float]:
+    """The in-process figures from ``runs`` timed runs per controller (see the module notes)."""
     out: dict[str, float] = {}
     period_s = load_scenario(SCENARIO).control_period_s
     worst: tuple[float, float, float] | None = None  # rtf, rtf_cpu, step_ms
@@ -79,9 +95,4 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
             worst = (rtf, sim / cpu, step_ms)
     assert worst is not None
     out["inprocess_rtf"], out["inprocess_rtf_cpu"], out["inprocess_step_ms"] = worst
-    if not quick:
-        jobs = [(c, FIRST_SEED + k) for c in CONTROLLER_NAMES for k in range(CAMPAIGN_RUNS)]
-        start = time.perf_counter()
-        map_with_progress(_campaign_job, jobs, CAMPAIGN_WORKERS, "bench campaign", False)
-        out["campaign_s_per_run"] = (time.perf_counter() - start) / len(jobs)
     return out
