@@ -641,7 +641,9 @@ class HoseDrogue:
             return None
         if not self._initialised:
             self.reset(self._t)
-        self.bow_wave.update(receiver)
+        if self.bow_wave.enabled:
+            # A disabled bow wave adds nothing to the field whatever it holds (the paper's case).
+            self.bow_wave.update(receiver)
         probe = np.asarray(receiver.probe_tip_ned_m, dtype=float)
         self._probe_ref_ned_m = probe.copy()
         self._probe_vel_ned_mps = self._probe_velocity(receiver)
