@@ -31,6 +31,9 @@ NS_PER_S = 1_000_000_000
 #: Cyclone's DDS_INFINITY duration (INT64_MAX ns), the "no limit" value of durations on the wire.
 DDS_INFINITY_NS = 0x7FFF_FFFF_FFFF_FFFF
 
+#: DDS_LENGTH_UNLIMITED: no resource limit.
+DDS_LENGTH_UNLIMITED = -1
+
 #: How long a reliable writer may block when its history is full. 100 ms is the DDS 1.4 spec's
 #: default for RELIABILITY.max_blocking_time (OMG DDS 1.4, §2.2.3, table of QoS defaults); we keep
 #: it finite so that a publish inside a callback can never stall a node forever.
@@ -152,6 +155,21 @@ class QosProfile:
             Policy.WriterDataLifecycle(autodispose=False),
             Policy.DataRepresentation(use_cdrv0_representation=True),
         ]
+        if self.durability is Durability.TRANSIENT_LOCAL:
+            # Cyclone keeps for late-joining readers what DURABILITY_SERVICE's history says, not
+            # HISTORY's (its default keeps the last sample only), so a transient-local profile
+            # carries its history there too, as rmw_cyclonedds_cpp does.
+            policies.append(Policy.DurabilityService(
+                cleanup_delay=0,
+                history=(
+                    Policy.History.KeepLast(depth=self.depth)
+                    if self.history is History.KEEP_LAST
+                    else Policy.History.KeepAll
+                ),
+                max_samples=DDS_LENGTH_UNLIMITED,
+                max_instances=DDS_LENGTH_UNLIMITED,
+                max_samples_per_instance=DDS_LENGTH_UNLIMITED,
+            ))
         if math.isfinite(self.deadline_s):
             policies.append(Policy.Deadline(deadline=seconds_to_ns(self.deadline_s)))
         if math.isfinite(self.lifespan_s):

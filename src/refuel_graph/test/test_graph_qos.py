@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from dataclasses import replace
 
 import pytest
 from cyclonedds.qos import Policy
@@ -151,3 +152,27 @@ def test_adapted_reader_matches_every_publisher() -> None:
     assert qos.adapt_to_publishers([qos.TRANSIENT_LOCAL]).durability is Durability.TRANSIENT_LOCAL
     assert qos.adapt_to_publishers([qos.DEFAULT]).reliability is Reliability.RELIABLE
     assert qos.adapt_to_publishers([]).reliability is Reliability.RELIABLE
+
+
+def test_a_late_transient_local_reader_gets_the_whole_run_stream() -> None:
+    """qos.RUN_STREAM keeps RUN_STREAM_DEPTH samples for readers that match late: a
+    transient-local reader created after 50 publishes gets all 50 (Cyclone keeps what
+    DURABILITY_SERVICE's history says: without it, the last one only)."""
+    from refuel_graph.executor import Executor
+
+    domain = pick_domain_id()
+    received: list[str] = []
+    with Node("late_writer", [], domain_id=domain) as writer_node:
+        pub = writer_node.create_publisher(STRING, "/late_stream", qos.RUN_STREAM)
+        for i in range(50):  # before any reader exists
+            pub.publish(pub.msg_class(data=str(i)))
+        with Node("late_reader", [], domain_id=domain) as reader_node:
+            reader_node.create_subscription(
+                STRING, "/late_stream", lambda m: received.append(m.data),
+                replace(qos.RUN_STREAM, history=History.KEEP_ALL))
+            executor = Executor([reader_node])
+            deadline = time.monotonic() + 10.0
+            while len(received) < 50 and time.monotonic() < deadline:
+                executor.spin_once(0.05)
+    assert received == [str(i) for i in range(50)]
+    assert qos.RUN_STREAM.to_dds()[Policy.DurabilityService] is not None
