@@ -12,12 +12,10 @@ Breakaway triggers (each a named :class:`BreakawayReason`): closure too fast nea
 capture plane, faster than the approach can still brake to the capture window's upper end
 v_max by the plane at ``strike_decel_mps2``: v > sqrt(v_max^2 + 2 a s), s the distance to the
 plane; such a probe would strike the drogue instead of latching), lateral/vertical error too
-large near the drogue (above ``max_radial_error_m`` inside the guard range, and off the drogue's
-axis by more than a funnel that narrows linearly from ``max_radial_error_m`` at the guard range
-to the basket's rim at the capture plane), the probe tip past the capture plane by
-``past_plane_margin_m`` without a capture (a miss: nothing can latch any more and the probe is
-now beside the hose), a controller's or the drogue's stream stale, a non-finite or implausible
-command (:func:`refuel_core.rejections.command_problem`), a controller reporting a failed status
+large near the drogue, the probe tip past the capture plane by ``past_plane_margin_m`` without
+a capture (a miss: nothing can latch any more and the probe is now beside the hose), a
+controller's or the drogue's stream stale, a non-finite or implausible command
+(:func:`refuel_core.rejections.command_problem`), a controller reporting a failed status
 repeatedly, the docking approach drifting beyond ``max_docking_range_m``, or the mission time
 limit.
 
@@ -39,7 +37,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 from refuel_core.constants import (
-    BASKET_RADIUS_M,
     CLOSURE_SPEED_MAX_MPS,
     HANDOVER_RANGE_M,
     MODE_SWITCH_HYSTERESIS_M,
@@ -109,11 +106,6 @@ class ModeSwitchParams:
     )
     max_radial_error_m: float = param(
         2.0, "lateral/vertical miss that triggers breakaway inside the guard range [m]", low=0.1
-    )
-    basket_radius_m: float = param(
-        BASKET_RADIUS_M,
-        "drogue basket radius: the lateral funnel's width at the capture plane [m]",
-        low=0.01,
     )
     capture_guard_range_m: float = param(
         1.0,
@@ -263,7 +255,7 @@ class ModeSwitch:
             rel = np.full(3, math.nan)
             rng = math.inf
             closure_mps = math.nan
-            plane_m = plane_closure_mps = axis_offset_m = math.nan
+            plane_m = plane_closure_mps = math.nan
         else:
             rel = ned_to_tanker(probe - drogue.pos_ned_m, tanker_track_rad)
             rng = float(np.linalg.norm(rel))
@@ -272,15 +264,12 @@ class ModeSwitch:
             # The capture plane as the drogue node's capture detector takes it (signed distance
             # along the drogue axis, positive behind the drogue; its rate, positive closing).
             axis = drogue_axis_ned(drogue, tanker_track_rad)
-            rel_ned = probe - drogue.pos_ned_m
-            plane_m = float(rel_ned @ axis)
+            plane_m = float((probe - drogue.pos_ned_m) @ axis)
             plane_closure_mps = -float((vel - drogue.vel_ned_mps) @ axis)
-            # Distance from the drogue's axis, what the capture's miss measures at the plane.
-            axis_offset_m = float(np.linalg.norm(rel_ned - plane_m * axis))
         if self.mode is not Mode.BREAKAWAY:
             self._transition(
-                t_s, age_now_s, rel, rng, closure_mps,
-                (plane_m, plane_closure_mps, axis_offset_m), drogue, commands,
+                t_s, age_now_s, rel, rng, closure_mps, (plane_m, plane_closure_mps), drogue,
+                commands,
             )
         command, active = self._select(t_s, commands)
         return ModeDecision(
@@ -304,7 +293,7 @@ class ModeSwitch:
         rel: FloatArray,
         rng: float,
         closure_mps: float,
-        plane: tuple[float, float, float],
+        plane: tuple[float, float],
         drogue: DrogueState | None,
         commands: Mapping[str, StampedCommand],
     ) -> None:
@@ -335,14 +324,7 @@ class ModeSwitch:
                 if radial_m > p.max_radial_error_m:
                     self._breakaway(BreakawayReason.LATERAL_ERROR)
                     return
-            plane_m, plane_closure_mps, axis_offset_m = plane
-            if 0.0 < plane_m <= p.guard_range_m and axis_offset_m > p.basket_radius_m + (
-                p.max_radial_error_m - p.basket_radius_m
-            ) * plane_m / p.guard_range_m:
-                # The funnel: from max_radial_error_m at the guard range down to the basket's
-                # rim at the plane; a probe outside it would strike the canopy or pass beside.
-                self._breakaway(BreakawayReason.LATERAL_ERROR)
-                return
+            plane_m, plane_closure_mps = plane
             if 0.0 < plane_m <= p.capture_guard_range_m and plane_closure_mps > math.sqrt(
                 p.capture_closure_max_mps**2 + 2.0 * p.strike_decel_mps2 * plane_m
             ):
