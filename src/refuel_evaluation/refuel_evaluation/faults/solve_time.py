@@ -8,6 +8,7 @@ cycle over the period (the controller's ``deadline_misses``) is counted.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -50,6 +51,11 @@ class TimedBackend:
         return solution
 
 
+def _replace_with(timed: TimedBackend, _backend: QpBackend) -> QpBackend:
+    """The backend wrapper of a run: the timing backend in place of the shipped one."""
+    return timed
+
+
 def run_suite(profile: Profile, seed_base: int, runs: int | None = None) -> SuiteResult:
     """Suite 6 over ``runs`` seeded AMPC runs (default: the profile's count)."""
     start = time.perf_counter()
@@ -64,7 +70,7 @@ def run_suite(profile: Profile, seed_base: int, runs: int | None = None) -> Suit
         if not isinstance(ctl, AmpcController):
             raise TypeError("the registry's 'ampc' is not the AmpcController")
         timed = TimedBackend(ctl.backend)
-        ctl.wrap_backend(lambda _, t=timed: t)
+        ctl.wrap_backend(functools.partial(_replace_with, timed))
         limit_s = ctl.params.solver_time_limit_s
         period_s = ctl.params.dt_s
         run_docking(scenario, ctl)
