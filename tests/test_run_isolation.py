@@ -11,25 +11,20 @@ exactly, and the nodes' ``/diagnostics`` in the bag count the refusals.
 from __future__ import annotations
 
 import json
-import math
 import os
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import numpy as np
 from refuel_bringup.cli_errors import EXIT_DOMAIN_BUSY
 from refuel_core.scenarios import load_scenario
+from refuel_evaluation.faults.isolation import CONTROLLER as INTRUDER_CONTROLLER
+from refuel_evaluation.faults.isolation import intruding
 from refuel_evaluation.metrics import rejections_from_bag, trace_from_bag
-from refuel_graph.executor import Executor
-from refuel_graph.runtime import Node
 from refuel_graph.testing import pick_domain_id
 from refuel_mission.inprocess import run_docking, run_mission
 from refuel_mission.registry import make_controller
-from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, AircraftState, DrogueState
-
-from refuel_graph import qos
 
 SEED = 31337
 TIME_LIMIT_S = 4.0
@@ -37,61 +32,19 @@ TIME_LIMIT_S = 4.0
 SAME_TRAJECTORY_TOL_M = 1e-9
 
 
-def _hostile(domain: int, stop: threading.Event) -> dict[str, int]:
-    """Runs the foreign node until ``stop``; returns how many messages it sent per kind."""
-    sent = {"command": 0, "nan": 0, "huge": 0, "controller": 0, "drogue": 0}
-    node = Node("intruder", [], domain_id=domain)
-    cmd = node.create_publisher(ActuatorCommand, "/receiver/actuator_cmd", qos.DEFAULT)
-    pid_cmd = node.create_publisher(ActuatorCommand, "/pid/actuator_cmd", qos.DEFAULT)
-    drogue = node.create_publisher(DrogueState, "/drogue/state", qos.DEFAULT)
-    answered: set[int] = set()
-
-    def on_state(msg: AircraftState) -> None:
-        step = int(msg.step)
-        if step in answered:
-            return
-        answered.add(step)
-        for kind, elevator, throttle in (("command", 0.0, 0.0), ("nan", math.nan, 0.5),
-                                         ("huge", 1e300, 1e9)):
-            cmd.publish(ActuatorCommand(header=msg.header, step=step, elevator_rad=elevator,
-                                        aileron_rad=0.3, throttle=throttle, source="ampc"))
-            sent[kind] += 1
-        pid_cmd.publish(ActuatorCommand(header=msg.header, step=step, aileron_rad=0.3,
-                                        throttle=0.0, source="pid"))
-        sent["controller"] += 1
-        drogue.publish(DrogueState(header=msg.header, step=step, tension_attach_n=math.nan))
-        sent["drogue"] += 1
-
-    node.create_subscription(AircraftState, "/receiver/state", on_state, qos.DEFAULT)
-    executor = Executor([node])
-    try:
-        while not stop.is_set():
-            executor.spin_once(0.05)
-    finally:
-        executor.close()
-        node.close()
-    return sent
-
-
 def test_foreign_writers_never_fly_the_receiver(tmp_path: Path) -> None:
     domain = pick_domain_id()
-    stop = threading.Event()
-    result: dict[str, dict[str, int]] = {}
-    intruder = threading.Thread(
-        target=lambda: result.setdefault("sent", _hostile(domain, stop)), daemon=True
-    )
-    intruder.start()
-    try:
+    # The fault suite's foreign node (well-formed, NaN and huge commands, forged PID commands,
+    # garbage drogue states, answering every receiver state).
+    assert INTRUDER_CONTROLLER == "pid"
+    with intruding(domain) as intruder:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         cmd = [sys.executable, "-m", "refuel_bringup.cli", "mission", "default", "--seed",
                str(SEED), "--controller", "pid", "-p", f"time_limit_s:={TIME_LIMIT_S}"]
         proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True,
                               timeout=240)
-    finally:
-        stop.set()
-        intruder.join(timeout=10)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    sent = result["sent"]
+    sent = intruder.sent
     assert sent["command"] > 10, sent
     bag = sorted((tmp_path / "bags").glob(f"default_seed{SEED}_*"))[0]
     graph = trace_from_bag(bag)

@@ -825,13 +825,20 @@ def report_markdown(report: PaperReport, figures: dict[str, str]) -> str:
         ]
     if report.crosswind:
         sc = report.crosswind_scenario
+        if sc is not None:
+            gust_params = sc.wind.crosswind
+            gust = (f"ours: a 1-cosine gust of {gust_params.peak_mps:g} m/s over "
+                    f"{gust_params.duration_s:g} s, {gust_params.direction_tanker_rad:.2f} rad "
+                    "from the tanker's X axis")
+            start = f"started {-sc.docking_start_tanker_m[0]:g} m behind the drogue"
+        else:
+            gust, start = "our gust", "started behind the handover point"
         parts += [
             "## Crosswind at 12 s (paper §5.3.2)",
             "",
             f"Scenario `{CROSSWIND_SCENARIO}`, seed {sc.seed if sc else '-'}: the paper's world "
-            f"with a transient crosswind from t = {PAPER_CROSSWIND_ONSET_S:.0f} s (ours: a "
-            "1-cosine gust of 7.5 m/s over 3 s towards the tanker's left; the paper gives only "
-            "the onset), started 16 m behind the drogue so the gust arrives in mid-approach. "
+            f"with a transient crosswind from t = {PAPER_CROSSWIND_ONSET_S:.0f} s ({gust}; the "
+            f"paper gives only the onset), {start} so the gust arrives in mid-approach. "
             "Requests are before the actuator clips them. Our PIDs carry clamping anti-windup; "
             "the `*_no_anti_windup` rows switch it off, the windup the paper describes.",
             "",

@@ -8,6 +8,22 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from refuel_ampc_node.solvers import QpBackend
+
+
+@dataclass
+class WrappedBackend:
+    """Base of the suites' QP backends that stand in front of the AMPC's own (``inner``): they
+    answer to its name and time limit, so the optimiser reports and times them alike."""
+
+    inner: QpBackend
+    name: str = field(init=False)
+    time_limit_s: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.name = self.inner.name
+        self.time_limit_s = self.inner.time_limit_s
+
 
 class Profile(enum.Enum):
     """How much each suite runs: ``quick`` fits CI (minutes on 2 cores), ``full`` is issue 18's

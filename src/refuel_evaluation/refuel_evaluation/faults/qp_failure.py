@@ -13,14 +13,14 @@ from __future__ import annotations
 import math
 import random
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from refuel_ampc_node.controller import AmpcController
 from refuel_ampc_node.mpc import PlanSource
 from refuel_ampc_node.params import AmpcParams
 from refuel_ampc_node.qp import QpProblem
-from refuel_ampc_node.solvers import QpBackend, QpSolution, SolveStatus
+from refuel_ampc_node.solvers import QpSolution, SolveStatus
 from refuel_core.constants import HANDOVER_RANGE_M
 from refuel_core.records import AircraftState, ControllerStatus, ControlOutput, DrogueState
 from refuel_core.scenarios import load_scenario
@@ -28,7 +28,7 @@ from refuel_mission.inprocess import run_docking
 from refuel_mission.mode_switch import BreakawayReason, ModeSwitchParams
 from refuel_mission.registry import make_controller
 
-from refuel_evaluation.faults.common import Profile, SuiteResult
+from refuel_evaluation.faults.common import Profile, SuiteResult, WrappedBackend
 from refuel_evaluation.metrics import compute_metrics
 
 #: The failures injected, in turn.
@@ -54,26 +54,19 @@ FALLBACK_SOURCES = (PlanSource.SHIFTED_PLAN, PlanSource.LQR, PlanSource.HOLD)
 
 
 @dataclass
-class FailingBackend:
+class FailingBackend(WrappedBackend):
     """A QP backend that fails some solves on purpose.
 
     Each solve fails with probability ``rate`` (drawn from ``rng``), or always once ``forced``
     is set; a failure answers the next status of :data:`INJECTED_STATUSES` without calling
     ``inner`` (a non-finite one carries a NaN vector). ``calls``/``injected`` count solves."""
 
-    inner: QpBackend
     rate: float
     rng: random.Random
     forced: bool = False
     calls: int = 0
     injected: int = 0
     last_injected: bool = False
-    name: str = field(init=False)
-    time_limit_s: float = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.name = self.inner.name
-        self.time_limit_s = self.inner.time_limit_s
 
     def solve(self, problem: QpProblem) -> QpSolution:
         """The inner backend's answer, or an injected failure."""

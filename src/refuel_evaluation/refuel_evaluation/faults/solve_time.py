@@ -20,7 +20,7 @@ from refuel_core.scenarios import load_scenario
 from refuel_mission.inprocess import run_docking
 from refuel_mission.registry import make_controller
 
-from refuel_evaluation.faults.common import Profile, SuiteResult, percentile
+from refuel_evaluation.faults.common import Profile, SuiteResult, WrappedBackend, percentile
 
 #: Runs per profile and their simulated length [s].
 RUNS = {Profile.QUICK: 3, Profile.FULL: 50}
@@ -30,18 +30,11 @@ PERCENTILE = 99.9
 
 
 @dataclass
-class TimedBackend:
+class TimedBackend(WrappedBackend):
     """Pass-through QP backend that keeps every solve's wall time [s] and status."""
 
-    inner: QpBackend
     times_s: list[float] = field(default_factory=list)
     slow: int = 0
-    name: str = field(init=False)
-    time_limit_s: float = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.name = self.inner.name
-        self.time_limit_s = self.inner.time_limit_s
 
     def solve(self, problem: QpProblem) -> QpSolution:
         """The inner backend's answer, timed."""
