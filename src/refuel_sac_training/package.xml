@@ -9,6 +9,7 @@
 
   <exec_depend>python3-gymnasium-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numba-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-stable-baselines3-pip</exec_depend>
   <exec_depend>python3-torch-pip</exec_depend>

@@ -8,8 +8,12 @@ Metrics:
   (inference + guidance tracker) [ms];
 * ``sac_env_steps_per_s`` (full mode only): environment decisions per second with zero actions
   (JSBSim plant, the full lumped-mass hose, 10 tracker ticks per decision), no learning (issue
-  19: target >= 500, goal >= 1000); ``sac_env_steps_per_s_surrogate``: the same with the
-  training surrogate drogue.
+  19: target >= 500, goal >= 1000), episodes restarted as they end (a reset, about 0.1 s, is
+  mostly the seed's Dryden synthesis and a fresh JSBSim); ``sac_env_steps_per_s_surrogate``: the
+  same with the training surrogate drogue; ``sac_env_steps_per_s_reference``: the full hose on
+  the interpreted tick (``RendezvousEnv(reference=True)``, the definition the compiled one is
+  tested against), timed right after, so that the ratio to ``sac_env_steps_per_s`` is taken
+  under the same load.
 
 When no shipped policy exists yet, a policy of the default architecture with seeded random
 weights is timed (inference cost depends only on the layer sizes).
@@ -72,10 +76,10 @@ def _states() -> tuple[AircraftState, DrogueState]:
     return receiver, drogue
 
 
-def _env_steps_per_s(params: EnvParams, kind: DrogueModelKind) -> float:
+def _env_steps_per_s(params: EnvParams, kind: DrogueModelKind, reference: bool = False) -> float:
     """Environment decisions per wall-clock second with zero actions, episodes restarted as
     they end (:data:`ENV_DECISIONS` after one untimed episode start)."""
-    with RendezvousEnv(params, drogue_kind=kind) as env:
+    with RendezvousEnv(params, drogue_kind=kind, reference=reference) as env:
         env.reset(seed=0)
         steps, t0 = 0, time.perf_counter()
         while steps < ENV_DECISIONS:
@@ -115,4 +119,7 @@ def run_benchmarks(quick: bool) -> dict[str, float]:
         for kind, name in ((DrogueModelKind.HOSE, "sac_env_steps_per_s"),
                            (DrogueModelKind.SURROGATE, "sac_env_steps_per_s_surrogate")):
             out[name] = _env_steps_per_s(params, kind)
+        out["sac_env_steps_per_s_reference"] = _env_steps_per_s(
+            params, DrogueModelKind.HOSE, reference=True
+        )
     return out

@@ -13,24 +13,31 @@ relative wind: a cross-flow gust w_perp at airspeed V tilts the hose by w_perp /
 at trail length L from the attach point moves by L w_perp / V, reached through a first-order lag
 of ``SURROGATE_LAG_S``. The hose points are the equilibrium points displaced in proportion to
 their distance along the hose (zero at the attach point).
+
+Speed (issue 19): the surrogate's tick runs the tanker-frame maps and the lag in
+:func:`~refuel_sac_training.env_kernels.surrogate_update` (one compiled call instead of about
+twenty small NumPy ones); ``SurrogateDrogue(..., compiled=False)`` keeps the interpreted
+definition, and ``test/test_env_kernels.py`` compares the two.
 """
 
 from __future__ import annotations
 
 import enum
 import math
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 from refuel_core.frames import ned_to_tanker, tanker_to_ned
 from refuel_core.records import AircraftState, DrogueState
 from refuel_core.tanker import TankerTrack
-from refuel_core.wind import CompositeWind, WindSource
+from refuel_core.wind import CompositeWind, PrevalidatedWindSource, WindSource
 from refuel_core.wind.dryden import DrydenTurbulence
 from refuel_core.wind.wake import BurnhamHallockWake
 from refuel_drogue_node.hose_model import HoseDrogue
 from refuel_drogue_node.hose_params import HoseDrogueParams
+
+from refuel_sac_training import env_kernels
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -81,7 +88,9 @@ class SurrogateDrogue:
     """Equilibrium hose plus a lagged gust displacement (module docstring).
 
     ``equilibrium_offsets_tanker_m`` (N+1, 3): hose points relative to the tanker's reference
-    point in the tanker frame, attach point first, drogue last.
+    point in the tanker frame, attach point first, drogue last. ``compiled`` (default) ticks
+    with :mod:`refuel_sac_training.env_kernels`; False, with the interpreted definition below
+    (same numbers, see the module docstring).
     """
 
     def __init__(
@@ -90,6 +99,7 @@ class SurrogateDrogue:
         tanker: TankerTrack,
         turbulence: WindSource | None,
         lag_s: float = SURROGATE_LAG_S,
+        compiled: bool = True,
     ) -> None:
         offsets = np.asarray(equilibrium_offsets_tanker_m, dtype=np.float64)
         if offsets.ndim != 2 or offsets.shape[1] != 3 or offsets.shape[0] < 2:
@@ -110,6 +120,16 @@ class SurrogateDrogue:
         self._delta = np.zeros(3)
         self._delta_rate = np.zeros(3)
         self._t = 0.0
+        self.compiled = bool(compiled)
+        self._consts = env_kernels.surrogate_constants(tanker)
+        self._gain = self._trail_m / self._speed
+        self._point = np.empty(3)
+        self._no_gust = np.zeros(3)
+        # (source, its sampler): the prevalidated evaluation when it offers one (the point is
+        # checked here), looked up again if ``turbulence`` is replaced.
+        self._sampler: tuple[WindSource | None, Any] = (None, None)
+        if self.compiled:
+            env_kernels.compile_kernels()
 
     @classmethod
     def from_hose(
@@ -159,6 +179,8 @@ class SurrogateDrogue:
 
     def advance(self, t_s: float, receiver: AircraftState) -> DrogueState:
         """Exact first-order lag over the step towards the gust displacement at ``t_s``."""
+        if self.compiled:
+            return self._advance_compiled(float(t_s))
         dt = float(t_s) - self._t
         if dt > 0.0:
             target = self._target(t_s)
@@ -168,6 +190,39 @@ class SurrogateDrogue:
             self._delta = new
             self._t = float(t_s)
         return self._state(self._t)
+
+    def _advance_compiled(self, t_s: float) -> DrogueState:
+        """:meth:`advance` on the kernels (the gust sampled by the turbulence source)."""
+        dt = t_s - self._t
+        gust = self._no_gust
+        turbulence = self.turbulence
+        if dt > 0.0 and turbulence is not None:
+            source, sample = self._sampler
+            if source is not turbulence:
+                sample = (
+                    turbulence.velocity_ned_mps_prevalidated
+                    if isinstance(turbulence, PrevalidatedWindSource)
+                    else turbulence.velocity_ned_mps
+                )
+                self._sampler = (turbulence, sample)
+            point = self._point
+            env_kernels.surrogate_point(t_s, self._offsets[-1], self._delta, self._consts, point)
+            if not math.isfinite(point[0] + point[1] + point[2]):
+                # The validating evaluation raises for it, as on the interpreted path.
+                turbulence.velocity_ned_mps(point.reshape(1, 3), t_s)
+            gust = sample(point.reshape(1, 3), t_s)[0]
+        pts = np.empty(self._offsets.shape)
+        vel = np.empty(3)
+        # The lag writes new arrays (records keep theirs).
+        delta, rate = self._delta.copy(), self._delta_rate.copy()
+        t_state = t_s if dt > 0.0 else self._t
+        env_kernels.surrogate_update(
+            dt, t_state, gust, turbulence is not None, self._gain, self.lag_s, self._offsets,
+            self._weights, delta, rate, self._consts, pts, vel,
+        )
+        self._delta, self._delta_rate, self._t = delta, rate, t_state
+        return DrogueState(t_s=t_state, pos_ned_m=pts[-1].copy(), vel_ned_mps=vel,
+                           hose_points_ned_m=pts)
 
 
 def turbulence_of(field: CompositeWind) -> DrydenTurbulence | None:

@@ -28,6 +28,12 @@ scales every Dryden sigma by f in [0, 1]; evaluation always flies f = 1), and en
 at the docking gate, with R_safe on a breach of the collision envelope (checked every tick), a
 corridor exit or a gate miss, or by time-out
 (``truncated``). ``info`` carries the outcome and the reward terms.
+
+Speed (issue 19): each tick's guidance tracker and outcome checks run as compiled twins of
+``GuidanceTracker.step`` and the ``geometry`` checks (:mod:`refuel_sac_training.env_kernels`),
+and a decision's starting state is the one the last decision ended with, not recomputed.
+``RendezvousEnv(reference=True)`` keeps the interpreted path; the same seeds and actions give
+the same observations, rewards and outcomes on both (``test/test_env_kernels.py``).
 """
 
 from __future__ import annotations
@@ -60,6 +66,7 @@ from refuel_sim_node.aircraft_params import RECEIVER
 from refuel_sim_node.jsbsim_plant import InitialCondition, JSBSimPlant, PlantParams, PlantStatus
 
 from refuel_sac_node.config import EnvParams
+from refuel_sac_training import env_kernels
 from refuel_sac_training.drogue_models import (
     DrogueModel,
     DrogueModelKind,
@@ -75,6 +82,8 @@ FloatArray = npt.NDArray[np.float64]
 FDM_SUBSTEPS = 3
 #: Turbulence seeds are drawn below this bound (the Dryden seed is any non-negative int).
 _SEED_BOUND = 2**31 - 1
+#: Hose points of a drogue record that carries none (the envelope then uses the drogue alone).
+_NO_POINTS = np.zeros((0, 3))
 
 
 def action_to_command(action: npt.ArrayLike, params: EnvParams) -> GuidanceCommand:
@@ -82,6 +91,18 @@ def action_to_command(action: npt.ArrayLike, params: EnvParams) -> GuidanceComma
     a = np.clip(np.asarray(action, dtype=np.float64).reshape(3), -1.0, 1.0)
     s = params.action.as_tuple()
     return GuidanceCommand(float(a[0] * s[0]), float(a[1] * s[1]), float(a[2] * s[2]))
+
+
+def _terms_dict(terms: RewardTerms) -> dict[str, float]:
+    """``dataclasses.asdict(terms)`` (same keys, order and values) without its deep copy."""
+    return {
+        "distance": terms.distance,
+        "heading": terms.heading,
+        "smoothness": terms.smoothness,
+        "safety": terms.safety,
+        "gate": terms.gate,
+        "progress": terms.progress,
+    }
 
 
 class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
@@ -95,8 +116,12 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         params: EnvParams | None = None,
         drogue_kind: DrogueModelKind = DrogueModelKind.SURROGATE,
         tanker: TankerTrack | None = None,
+        reference: bool = False,
     ) -> None:
+        """``reference``: tick with the interpreted tracker and checks (the definition the
+        compiled ones are tested against; slower, same numbers)."""
         super().__init__()
+        self.reference = bool(reference)
         self.params = params if params is not None else EnvParams()
         self.drogue_kind = DrogueModelKind(drogue_kind)
         self.tanker = tanker if tanker is not None else TankerTrack()
@@ -108,6 +133,11 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         self._dt = p.tracker_dt_s
         self.plant = JSBSimPlant(RECEIVER, self._plant_params(InitialCondition()))
         self.tracker = GuidanceTracker(p.tracker, self._dt, RECEIVER)
+        self._fast_tracker = env_kernels.CompiledTracker(self.tracker)
+        self._outcome_consts = np.zeros(env_kernels.N_OUTCOME_CONSTANTS)
+        self._clearances = np.zeros(3)
+        # raw_state() of the (receiver, target) records it was computed from.
+        self._raw_cache: tuple[AircraftState, DrogueState, FloatArray] | None = None
         self._probe_body_m = np.asarray(RECEIVER.geometry.probe_tip_body_m, dtype=float)
         # The wake is the same every episode (only the turbulence seed changes): one field
         # without turbulence gives the surrogate's equilibrium hose once.
@@ -161,7 +191,13 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
     def raw_state(self) -> FloatArray:
         """The unnormalised observed state (9,): relative to the low-passed drogue target
         (geometry.relative_state; what the policy and the reference law see)."""
-        return relative_state(self.receiver_state, self.target_state, self.tanker.track_rad)
+        receiver, target = self.receiver_state, self.target_state
+        cache = self._raw_cache
+        if cache is not None and cache[0] is receiver and cache[1] is target:
+            return cache[2].copy()
+        state = relative_state(receiver, target, self.tanker.track_rad)
+        self._raw_cache = (receiver, target, state)
+        return state.copy()
 
     def true_state(self) -> FloatArray:
         """The unnormalised state (9,) relative to the true drogue (gate and corridor)."""
@@ -205,13 +241,19 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         wind_params = dataclasses.replace(p.wind, turbulence=turbulence)
         field = build_wind_field(wind_params, self.tanker)
         self.wake = field.find_source(BurnhamHallockWake)
+        self._outcome_consts = env_kernels.outcome_constants(
+            self.tanker, self.wake, p.envelope, p.gate, p.corridor
+        )
         t0 = 0.0
         if self.drogue_kind is DrogueModelKind.HOSE:
             self._drogue = HoseDrogueModel(field, self.tanker)
         else:
             assert self._surrogate_offsets is not None
             self._drogue = SurrogateDrogue(
-                self._surrogate_offsets, self.tanker, turbulence_of(field)
+                self._surrogate_offsets,
+                self.tanker,
+                turbulence_of(field),
+                compiled=not self.reference,
             )
         drogue = self._drogue.reset(t0)
         offset = np.array(
@@ -249,6 +291,7 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         self._drogue_state = drogue
         self._target_state = self._target.reset(drogue)
         self.tracker.reset(self._receiver, self.tanker.track_rad)
+        self._fast_tracker.reset(self._receiver, self.tanker.track_rad)
         self._prev_action = np.zeros(3)
         self._prev_velocity = None
         self._decisions = 0
@@ -259,6 +302,30 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         }
 
     def _tick_outcome(self) -> Outcome:
+        if self.reference:
+            return self._tick_outcome_reference()
+        receiver, drogue = self.receiver_state, self.drogue_state
+        if self.plant.status is PlantStatus.DIVERGED:
+            return Outcome.NUMERICAL
+        psi = float(receiver.euler_rad[2])
+        # |wrap(psi - track)| as geometry.relative_state wraps it (read only if all is finite).
+        heading = 0.0
+        if math.isfinite(psi):
+            heading = abs(math.remainder(psi - self.tanker.track_rad, 2.0 * math.pi))
+        hose = drogue.hose_points_ned_m
+        if hose.ndim != 2:
+            hose = _NO_POINTS
+        code = env_kernels.tick_outcome(
+            receiver.t_s, receiver.airspeed_mps, receiver.alpha_rad, receiver.beta_rad,
+            receiver.throttle, receiver.pos_ned_m, receiver.vel_ned_mps, receiver.vel_body_mps,
+            receiver.euler_rad, receiver.rates_body_radps, receiver.surfaces_rad,
+            receiver.wind_ned_mps, receiver.probe_tip_ned_m, drogue.t_s, drogue.tension_n,
+            drogue.pos_ned_m, drogue.vel_ned_mps, hose, heading, self._outcome_consts,
+            self._clearances,
+        )
+        return env_kernels.OUTCOME_CODES[code]
+
+    def _tick_outcome_reference(self) -> Outcome:
         receiver, drogue = self.receiver_state, self.drogue_state
         if (
             self.plant.status is PlantStatus.DIVERGED
@@ -295,14 +362,29 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         saturated_ticks = 0
         previous_state = self.raw_state()
         previous_rel_pos = previous_state[:3]
-        for _ in range(self.params.ticks_per_decision):
-            out = self.tracker.step(cmd, self._receiver)
-            saturated_ticks += int(out.saturated)
-            self._receiver = self.plant.step(out.command)
-            self._drogue_state = self._drogue.advance(self._receiver.t_s, self._receiver)
-            outcome = self._tick_outcome()
-            if outcome is not Outcome.RUNNING:
-                break
+        if self.reference:
+            for _ in range(self.params.ticks_per_decision):
+                out = self.tracker.step(cmd, self._receiver)
+                saturated_ticks += int(out.saturated)
+                self._receiver = self.plant.step(out.command)
+                self._drogue_state = self._drogue.advance(self._receiver.t_s, self._receiver)
+                outcome = self._tick_outcome()
+                if outcome is not Outcome.RUNNING:
+                    break
+        else:
+            tracker, plant, drogue_model = self._fast_tracker, self.plant, self._drogue
+            psi_dot, theta_dot, accel = cmd.psi_dot_radps, cmd.theta_dot_radps, cmd.accel_mps2
+            receiver = self._receiver
+            running = Outcome.RUNNING
+            for _ in range(self.params.ticks_per_decision):
+                command, saturated = tracker.step(psi_dot, theta_dot, accel, receiver)
+                saturated_ticks += saturated
+                receiver = plant.step(command)
+                self._receiver = receiver
+                self._drogue_state = drogue_model.advance(receiver.t_s, receiver)
+                outcome = self._tick_outcome()
+                if outcome is not running:
+                    break
         self._decisions += 1
         if outcome is not Outcome.NUMERICAL:
             self._target_state = self._target.update(self.drogue_state)
@@ -335,7 +417,9 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
             "distance_m": float(np.linalg.norm(state[:3])),
             "t_s": float(self._receiver.t_s),
             "saturated_ticks": saturated_ticks,
-            "reward_terms": dataclasses.asdict(terms),
+            "reward_terms": (
+                dataclasses.asdict(terms) if self.reference else _terms_dict(terms)
+            ),
         }
         return obs, float(terms.total), terminated, truncated, info
 
