@@ -45,12 +45,12 @@ def test_transport_follows_the_host_rule_and_counts() -> None:
     late = StateTransport(Perturbation.REORDER, 0.3, random.Random(2))
     _feed(late, 400)
     # A reordered message comes after its successor completed a newer step: ignored, not lost.
-    assert sum(c.late_ignored for c in late.counts.values()) > 0
+    assert sum(late.late_ignored(s) for s in Stream) > 0
     assert all(late.observed_lost(s) == 0 for s in Stream)
 
 
 def test_twenty_percent_loss_ends_docked_or_in_breakaway() -> None:
-    trial = message_loss.fly(1000, Perturbation.LOSS, 0.20, run_s=6.0)
+    trial = message_loss.fly(1000, Perturbation.LOSS, 0.20)
     assert trial.outcome in (Outcome.DOCKED, Outcome.BREAKAWAY), trial
     assert trial.counters_match
     assert trial.counters[Stream.RECEIVER.value]["lost_injected"] > 0

@@ -7,7 +7,10 @@ import math
 import numpy as np
 import pytest
 from refuel_core.records import ActuatorCommand, ControllerStatus, DrogueState, Mode
+from refuel_core.scenarios import load_scenario
+from refuel_mission.inprocess import run_docking
 from refuel_mission.mode_switch import ModeSwitch, ModeSwitchParams, StampedCommand
+from refuel_mission.registry import make_controller
 
 SAC_CMD = ActuatorCommand(0.01, 0.02, 0.0, 0.7)
 AMPC_CMD = ActuatorCommand(-0.01, -0.02, 0.01, 0.65)
@@ -215,3 +218,16 @@ def test_a_controller_that_never_speaks_is_broken_away_from() -> None:
         assert d.mode is Mode.DOCKING and d.command is None
     d = ms.update(0.52, probe_behind(9.0), vel, drogue(0.52), 0.0, only_sac)
     assert d.mode is Mode.BREAKAWAY and d.reason == "command_stale"
+
+
+def test_an_unfinished_mission_ends_in_a_time_limit_breakaway() -> None:
+    """The plan puts the switch's limit between the run's last two decisions, so a run that
+    neither docks nor breaks away before the scenario's time limit ends in BREAKAWAY
+    (time_limit), at the last decision, not undecided."""
+    scenario = load_scenario("default", ("seed:=1003", "time_limit_s:=3"))
+    result = run_docking(scenario, make_controller("ampc", scenario))
+    assert result.final_mode is Mode.BREAKAWAY
+    assert result.trace.breakaway_reason == "time_limit"
+    assert result.trace.t_s[-1] == pytest.approx(3.0, abs=1e-6)
+    # Every command but the last came from the controller.
+    assert result.trace.controller_commands == len(result.trace.surfaces_cmd_rad) - 1

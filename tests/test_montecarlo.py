@@ -43,7 +43,9 @@ def test_wilson_interval_against_hand_values() -> None:
 
 def test_summary_counts_breakaway_causes_and_strikes() -> None:
     scenario = load_scenario("default", SHORT)
-    base = run_campaign(scenario, "pid", [0], workers=1, progress=False)[0]
+    flown = run_campaign(scenario, "pid", [0], workers=1, progress=False)[0]
+    # The short run ends in a time-limit breakaway; the counts start from a run without one.
+    base = replace(flown, metrics=replace(flown.metrics, breakaway=False, breakaway_reason=""))
     broke = replace(base, metrics=replace(base.metrics, breakaway=True,
                                           breakaway_reason="probe_past_drogue_plane"))
     struck = replace(base, crossing_outcome="closure_too_fast")

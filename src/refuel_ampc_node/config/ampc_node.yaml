@@ -28,6 +28,7 @@ ampc_node:
     wave_off_back_to_m: 3.2
     wave_off_speed_mps: 1.0
     wave_off_accel_mps2: 3.0
+    wave_off_lookahead_s: 0.5          # judge the radial error 0.5 s ahead at its growth rate (README, tuning seeds 1000-1119)
     bank_feedforward: true             # coordinated-turn bank of the predicted drogue (README)
     ltv_points: 6                      # successive linearisation along the horizon (README)
     drogue_predictor: wind_arx         # drogue + measured wind, identified offline (README)

@@ -80,6 +80,11 @@ FloatArray = npt.NDArray[np.float64]
 CYCLE_TIME_HISTORY = 10_000
 #: Tolerance when comparing tick times with the MPC schedule [s] (far below any tick period).
 TIME_EPS_S = 1e-9
+#: Largest difference between an MPC cycle's interval and the period dt_s for which the
+#: incremental observer's one-step model holds [s]. In lockstep every cycle is exactly one period
+#: after the last; in real time a tick whose receiver state was lost (refuel_core.step_pairing)
+#: moves a cycle by one tick (20 ms at 50 Hz, far above this) and the next back onto the grid.
+CYCLE_INTERVAL_TOLERANCE_S = 1e-6
 #: A command counts as beyond a limit only past this margin (rounding of the projection) [rad, -].
 SATURATION_TOLERANCE = 1e-9
 #: Tight tolerance for the QP solvers that take one (OSQP, ...): DESIGN §7 notes OSQP's default
@@ -257,7 +262,7 @@ class AmpcController:
         self._detail = ""
         gate = (float(p.closure_gate_window_m[0]), float(p.closure_gate_window_m[1]))
         wave_off = (WaveOff(p.wave_off_range_m, p.wave_off_radius_m, p.wave_off_back_to_m,
-                            p.wave_off_speed_mps, p.wave_off_accel_mps2)
+                            p.wave_off_speed_mps, p.wave_off_accel_mps2, p.wave_off_lookahead_s)
                     if p.wave_off_range_m > 0.0 else None)
         self._profile = ClosurePlanner(p.closure_speed_mps, p.closure_accel_mps2, gate,
                                        p.closure_gate_radius_m, wave_off)
@@ -540,7 +545,11 @@ class AmpcController:
         with np.errstate(over="ignore", invalid="ignore"):
             lin, horizon = self._linearise(x_plant, x_err, u_prev_abs, wind, t)
         lin_s = time.perf_counter() - start
-        if self._x_prev is not None and p.observer_enabled:
+        # The observer's increment is a model step of dt_s only when the cycle came one period
+        # after the last; across a cycle moved by a lost tick d_hat is held (a 20 % longer or
+        # shorter interval read as a model step would be taken for a disturbance).
+        one_period = abs((t - self._t_cycle_s) - p.dt_s) <= CYCLE_INTERVAL_TOLERANCE_S
+        if self._x_prev is not None and p.observer_enabled and one_period:
             # Paper §4.1 with A_k, B_k; the ramp term B_delta du(k-1) and any known w belong to
             # the model's one-step prediction.
             known = lin.b_delta @ du_last + lin.w

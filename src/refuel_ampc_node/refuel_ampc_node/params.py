@@ -137,6 +137,10 @@ class AmpcParams:
                                       high=CLOSURE_SPEED_MAX_MPS)
     wave_off_accel_mps2: float = param(2.0, "the wave-off plan's turn-back acceleration "
                                        "[m/s^2]", low=0.01, high=20.0)
+    wave_off_lookahead_s: float = param(
+        0.0, "the wave-off judges the radial error this far ahead at most, at its growth rate "
+        "over the last cycle [s] (0: the error now; refuel_ampc_node.reference.WaveOff)",
+        low=0.0, high=10.0)
     reference_error_limit_m: tuple[float, ...] = param(
         [2.0, 1.0, 1.0],
         "largest position error X, Y, Z the reference may ask the MPC to remove [m] "

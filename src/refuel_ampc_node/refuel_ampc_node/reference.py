@@ -81,6 +81,11 @@ from refuel_core.closure import ClosureProfile as ClosureProfile
 FloatArray = npt.NDArray[np.float64]
 
 
+#: Closure speed below which the wave-off's look-ahead takes the probe as barely closing [m/s]
+#: (bounds the time to go; the look-ahead itself is capped by WaveOff.lookahead_s).
+MIN_SPEED_MPS = 0.1
+
+
 @dataclass(frozen=True)
 class WaveOff:
     """When the closure plan turns back (a go-around in the last metres, see module docstring).
@@ -88,18 +93,25 @@ class WaveOff:
     ``range_m``: within this distance behind the drogue [m] a radial error above ``radius_m``
     [m] starts a wave-off; the plan then turns at ``accel_mps2`` [m/s^2] (the closure ramp's
     acceleration would carry it a metre on), backs off at ``speed_mps`` [m/s] to ``back_to_m``
-    behind the drogue [m] (> range_m) and resumes from there, through the gate again."""
+    behind the drogue [m] (> range_m) and resumes from there, through the gate again.
+
+    ``lookahead_s`` [s] judges the radial error where it is heading rather than where it is:
+    the error now plus its growth rate over the last cycle (never a shrinking one) times the
+    time the probe still needs to the drogue at the planned closure, at most ``lookahead_s``
+    (0: the error now)."""
 
     range_m: float
     radius_m: float
     back_to_m: float
     speed_mps: float
     accel_mps2: float
+    lookahead_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not (self.range_m > 0.0 and self.radius_m > 0.0 and self.speed_mps > 0.0
                 and self.accel_mps2 > 0.0 and math.isfinite(self.accel_mps2)
-                and self.back_to_m > self.range_m and math.isfinite(self.back_to_m)):
+                and self.back_to_m > self.range_m and math.isfinite(self.back_to_m)
+                and math.isfinite(self.lookahead_s) and self.lookahead_s >= 0.0):
             raise ValueError(f"wave-off needs positive range, radius, speed and acceleration "
                              f"and a finite back_to_m > range_m, got {self!r}")
 
@@ -136,6 +148,7 @@ class ClosurePlanner:
         self.waving_off = False
         #: Wave-offs started since the last reset.
         self.wave_offs = 0
+        self._radial_m = math.nan
 
     def reset(self, t0_s: float, x0_m: float, v0_mps: float) -> None:
         """Start the plan at X = x0 [m] and speed v0 (clipped to 0..V_c) at t0 [s]."""
@@ -146,15 +159,23 @@ class ClosurePlanner:
         self.holding = False
         self.waving_off = False
         self.wave_offs = 0
+        self._radial_m = math.nan
 
-    def _target_speed(self, x_m: float, radial_error_m: float, x_probe_m: float) -> float:
+    def _target_speed(self, x_m: float, radial_error_m: float, x_probe_m: float,
+                      dt_s: float) -> float:
         wave = self.wave_off
         if wave is not None:
+            heading_m = radial_error_m
+            if wave.lookahead_s > 0.0 and math.isfinite(self._radial_m):
+                growth_mps = max(0.0, (radial_error_m - self._radial_m) / dt_s)
+                t_go_s = min(wave.lookahead_s, max(-x_probe_m, 0.0) / max(self._v, MIN_SPEED_MPS))
+                heading_m = radial_error_m + growth_mps * t_go_s
+            self._radial_m = radial_error_m
             # Where the probe is, not the plan (the probe lags the plan by up to a metre).
             if self.waving_off and x_probe_m <= -wave.back_to_m:
                 self.waving_off = False
             elif (not self.waving_off and x_probe_m >= -wave.range_m
-                  and radial_error_m > wave.radius_m):
+                  and heading_m > wave.radius_m):
                 self.waving_off = True
                 self.wave_offs += 1
             if self.waving_off:
@@ -191,7 +212,7 @@ class ClosurePlanner:
         x = self._x[-1]
         probe = x if x_probe_m is None or not math.isfinite(x_probe_m) else float(x_probe_m)
         target = self._target_speed(x, radial_error_m if math.isfinite(radial_error_m)
-                                    else math.inf, probe)
+                                    else math.inf, probe, dt)
         self._target = target
         x_new, v_new = self._profile(x, self._v, target, np.array(dt))
         self._v = float(v_new)

@@ -185,6 +185,37 @@ def test_wave_off_is_decided_by_the_probe_not_the_plan() -> None:
     assert plan.waving_off
 
 
+def _first_wave_off_x(lookahead_s: float, growth_mps: float) -> float:
+    """The probe's X [m] at which a wave-off starts for a probe closing at 1 m/s from 2 m out
+    whose radial error grows from 0.1 m at ``growth_mps`` (nan: never)."""
+    wave = WaveOff(range_m=2.0, radius_m=0.4, back_to_m=3.2, speed_mps=0.5, accel_mps2=2.0,
+                   lookahead_s=lookahead_s)
+    plan = ClosurePlanner(1.0, 0.5, gate_window_m=(6.0, 3.2), gate_radius_m=0.5, wave_off=wave)
+    plan.reset(0.0, -2.0, 1.0)
+    for k in range(1, 20):
+        x_probe = -2.0 + 1.0 * k * DT
+        plan.update(k * DT, radial_error_m=0.1 + growth_mps * k * DT, x_probe_m=x_probe)
+        if plan.waving_off:
+            return x_probe
+    return math.nan
+
+
+def test_the_look_ahead_waves_off_where_the_error_is_heading() -> None:
+    """At 0.3 m/s of outward drift the error reaches 0.4 m at 1 m from the drogue: without the
+    look-ahead the wave-off starts there; with 0.5 s it starts where error + 0.3 m/s x 0.5 s
+    first exceeds 0.4 m (one cycle after 0.5 m out, as cycles fall), a steady error never
+    waves off early, and a shrinking one counts as steady."""
+    now = _first_wave_off_x(0.0, 0.3)
+    ahead = _first_wave_off_x(0.5, 0.3)
+    assert now == pytest.approx(-1.0, abs=DT + 1e-9)
+    assert ahead == pytest.approx(-1.5, abs=DT + 1e-9)
+    assert math.isnan(_first_wave_off_x(0.5, 0.0))
+    assert math.isnan(_first_wave_off_x(0.5, -0.01))
+    with pytest.raises(ValueError, match="wave-off"):
+        WaveOff(range_m=1.0, radius_m=0.3, back_to_m=3.2, speed_mps=0.5, accel_mps2=2.0,
+                lookahead_s=-1.0)
+
+
 def test_without_wave_off_the_last_metre_is_committed() -> None:
     plan = ClosurePlanner(1.0, 0.5, gate_window_m=(6.0, 3.2), gate_radius_m=0.5)
     plan.reset(0.0, -0.9, 1.0)

@@ -4,7 +4,10 @@ The AMPC, the baselines and the SAC rendezvous controller all run through this c
 share one message interface: for every step k it waits for ``/receiver/state`` k and
 ``/drogue/state`` k, calls ``controller.step`` once, and publishes ``/<source>/actuator_cmd``
 stamped k with the controller's status and saturation flag. A duplicate input re-publishes
-the step's messages instead of advancing the controller twice.
+the step's messages instead of advancing the controller twice. Which step is computed on which
+pair of states when a message is lost, late or reordered (possible in real time) is
+:class:`refuel_core.step_pairing.StepPairing`'s rule: a lost state is replaced by the newest
+earlier one of its stream, carried to the step's time.
 
 Bad numbers are handled by :class:`refuel_core.controller_guard.ControllerGuard` (the same guard
 the in-process runner uses): a non-finite command is never published, a non-finite input is
@@ -20,6 +23,12 @@ from refuel_core.controller_guard import ControllerGuard
 from refuel_core.records import AircraftState as AircraftRecord
 from refuel_core.records import Controller, ControlOutput
 from refuel_core.records import DrogueState as DrogueRecord
+from refuel_core.step_pairing import (
+    PairedStep,
+    StepPairing,
+    dead_reckoned_drogue,
+    dead_reckoned_receiver,
+)
 from refuel_msgs_py import convert, from_time_msg
 from refuel_msgs_py.gen.refuel_msgs import ActuatorCommand, AircraftState, DrogueState
 
@@ -55,10 +64,10 @@ class ControllerHost:
         self.outputs = StepOutputs(node.run_id)
         self.gate = InputGate(node)
         self.reporter = RejectionReporter(node, self.gate.counts)
-        # Per step: the state's time [s] (from its stamp, so a rejected state still dates the
-        # command, as in process) and the state, None when it did not convert.
-        self._receiver: dict[int, tuple[float, AircraftRecord | None]] = {}
-        self._drogue: dict[int, DrogueRecord | None] = {}
+        # The receiver state's time [s] comes from its stamp, so a rejected state (None: it
+        # did not convert) still dates the command, as in process.
+        self.pairing: StepPairing[AircraftRecord | None, DrogueRecord | None] = StepPairing(
+            dead_reckoned_receiver, dead_reckoned_drogue)
         self.pub_cmd = node.create_publisher(
             ActuatorCommand, f"/{source}/actuator_cmd", qos.RUN_STREAM
         )
@@ -69,49 +78,44 @@ class ControllerHost:
         if not self.gate.admit(RECEIVER_TOPIC, msg):
             return
         step = int(msg.step)
-        if not self.outputs.is_done(step):
-            self._receiver[step] = (
-                from_time_msg(msg.header.stamp), convert.aircraft_state_from_msg(msg)
-            )
-        self._try(step)
+        if self.outputs.is_done(step):
+            self.outputs.replay(step)
+            return
+        self._compute_all(self.pairing.offer_receiver(
+            step, from_time_msg(msg.header.stamp), convert.aircraft_state_from_msg(msg)))
 
     def _on_drogue(self, msg: DrogueState) -> None:
         if not self.gate.admit(DROGUE_TOPIC, msg):
             return
         step = int(msg.step)
-        if not self.outputs.is_done(step):
-            self._drogue[step] = convert.drogue_state_from_msg(msg)
-        self._try(step)
-
-    def _try(self, step: int) -> None:
         if self.outputs.is_done(step):
             self.outputs.replay(step)
             return
-        if step not in self._receiver or step not in self._drogue:
-            return
-        (t_s, receiver), drogue = self._receiver.pop(step), self._drogue.pop(step)
-        tables: tuple[dict[int, Any], ...] = (self._receiver, self._drogue)
-        for table in tables:
-            for old in [k for k in table if k < step]:
-                del table[old]
-        self.reporter.sim_time_s = t_s
-        output = self.compute(receiver, drogue)
-        messages: list[tuple[Publisher, Any]] = [
-            (
-                self.pub_cmd,
-                convert.command_to_msg(
-                    output.command,
-                    t_s=t_s,
-                    step=step,
-                    source=self.source,
-                    status=output.status,
-                    saturated=output.saturated,
-                ),
-            )
-        ]
-        if self._extra is not None:
-            messages.extend(self._extra(step, t_s, output))
-        self.outputs.publish(step, messages)
+        self._compute_all(self.pairing.offer_drogue(
+            step, from_time_msg(msg.header.stamp), convert.drogue_state_from_msg(msg)))
+
+    def _compute_all(
+        self, steps: list[PairedStep[AircraftRecord | None, DrogueRecord | None]]
+    ) -> None:
+        for paired in steps:
+            self.reporter.sim_time_s = paired.t_s
+            output = self.compute(paired.receiver, paired.drogue)
+            messages: list[tuple[Publisher, Any]] = [
+                (
+                    self.pub_cmd,
+                    convert.command_to_msg(
+                        output.command,
+                        t_s=paired.t_s,
+                        step=paired.step,
+                        source=self.source,
+                        status=output.status,
+                        saturated=output.saturated,
+                    ),
+                )
+            ]
+            if self._extra is not None:
+                messages.extend(self._extra(paired.step, paired.t_s, output))
+            self.outputs.publish(paired.step, messages)
 
     def compute(
         self, receiver: AircraftRecord | None, drogue: DrogueRecord | None

@@ -37,6 +37,9 @@ RENDEZVOUS_CONTROLLER = "sac"
 #: Real time: wall-clock age after which a controller's command or the drogue is stale [s]
 #: (the same bound as in sim time: refuel_core.constants.STREAM_STALE_AFTER_S).
 REALTIME_STALE_AFTER_S = STREAM_STALE_AFTER_S
+#: How far before the scenario's time limit the mode switch's own limit lies [control periods]:
+#: between the run's last decision (one period before) and the one before it (two periods).
+TIME_LIMIT_LEAD_PERIODS = 1.5
 #: Placeholder scenario file for reading a node YAML whose scenario comes from the plan itself.
 _PLAN_SCENARIO_FILE = "<mission plan>"
 
@@ -143,7 +146,11 @@ def plan_mission(
         defaults,
         rendezvous_controller=rendezvous_controller,
         docking_controller=docking,
-        time_limit_s=scenario.time_limit_s,
+        # The switch breaks away once t > time_limit_s; the run's last decision is one period
+        # before the scenario's limit (the plant then takes its last step), so the limit the
+        # switch judges lies between the last two decisions: an unfinished mission ends in
+        # BREAKAWAY (time_limit), not undecided.
+        time_limit_s=scenario.time_limit_s - TIME_LIMIT_LEAD_PERIODS * scenario.control_period_s,
         hysteresis_m=defaults.hysteresis_m if full else DOCKING_ONLY_HYSTERESIS_M,
         # The strike guard judges the same closure window as the drogue's capture.
         capture_closure_max_mps=drogue.hose.capture.closure_max_mps,

@@ -11,13 +11,16 @@ of perturbation per run (:class:`Perturbation`):
 * **reorder**: it arrives right after the same stream's next message.
 
 Which consumers see the perturbed streams: the controllers (every controller the runner hosts),
-through :class:`StateTransport`, a model of :class:`refuel_graph.controller_host.ControllerHost`'s
-input rule (a step is computed once both of its inputs arrived, only if it is newer than the last
-computed step; an older input arriving late is ignored, older incomplete steps are dropped). The
-mode switch's monitor does **not**: it keeps the step's own receiver state and the true drogue
-(the graph's ``/drogue/state``), so the suite tests how the designed fallback (the monitor's
-stale-command breakaway, :data:`refuel_core.constants.STREAM_STALE_AFTER_S`) answers a controller
-that is starved of inputs, not a blinded monitor (suite 1 and 7 cover the monitor's own checks).
+through :class:`StateTransport`, which hands each delivered message to the graph's own input
+rule, :class:`refuel_core.step_pairing.StepPairing` (the class
+:class:`refuel_graph.controller_host.ControllerHost` runs): a step is computed on its own two
+states; once a newer message shows one of them lost or late, the step is computed with the
+newest earlier state of that stream carried to the step's time; late messages are ignored.
+The mode switch's monitor does **not** see the perturbation: it keeps the step's own receiver
+state and the true drogue (the graph's ``/drogue/state``), so the suite tests how the controllers
+and the designed fallback (the monitor's stale-command breakaway,
+:data:`refuel_core.constants.STREAM_STALE_AFTER_S`) answer a controller that is short of inputs,
+not a blinded monitor (suites 1 and 7 cover the monitor's own checks).
 
 Counters: the injector counts what it did per stream (lost, delayed, reordered); the consumer
 counts, from the step indices of the messages it received, the steps it never got per stream
@@ -38,6 +41,12 @@ from typing import Any
 from refuel_core.constants import BASKET_RADIUS_M, STREAM_STALE_AFTER_S
 from refuel_core.records import AircraftState, DrogueState, Mode
 from refuel_core.scenarios import load_scenario
+from refuel_core.step_pairing import (
+    PairedStream,
+    StepPairing,
+    dead_reckoned_drogue,
+    dead_reckoned_receiver,
+)
 from refuel_mission.inprocess import ControllerInputs, run_mission
 from refuel_mission.registry import make_controller
 
@@ -90,6 +99,10 @@ class Outcome(enum.Enum):
     NEITHER = "neither"
 
 
+#: The pairing's name of each stream.
+_PAIRED = {Stream.RECEIVER: PairedStream.RECEIVER, Stream.DROGUE: PairedStream.DROGUE}
+
+
 @dataclass
 class StreamCounts:
     """One stream's counters: what the injector did and what the consumer saw [messages]."""
@@ -99,7 +112,6 @@ class StreamCounts:
     delayed: int = 0
     reordered: int = 0
     received_steps: set[int] = field(default_factory=set)
-    late_ignored: int = 0
 
 
 @dataclass(order=True)
@@ -125,12 +137,10 @@ class StateTransport:
         self.rate = rate
         self.rng = rng
         self.counts = {s: StreamCounts() for s in Stream}
-        self.steps_computed = 0
         self.steps_published = 0
         self._pending: list[_Pending] = []
-        self._receiver: dict[int, tuple[float, AircraftState | None]] = {}
-        self._drogue: dict[int, DrogueState | None] = {}
-        self._last_done = -1
+        self.pairing: StepPairing[AircraftState | None, DrogueState | None] = StepPairing(
+            dead_reckoned_receiver, dead_reckoned_drogue)
 
     def _send(self, stream: Stream, step: int, t_s: float,
               payload: AircraftState | DrogueState | None) -> None:
@@ -159,26 +169,24 @@ class StateTransport:
         self._pending = [p for p in self._pending if p.arrival > fresh.step]
         out: list[ControllerInputs] = []
         for msg in due:
-            counts = self.counts[msg.stream]
-            counts.received_steps.add(msg.step)
-            if msg.step <= self._last_done:
-                counts.late_ignored += 1
-                continue
+            self.counts[msg.stream].received_steps.add(msg.step)
             if msg.stream is Stream.RECEIVER:
                 receiver = msg.payload if isinstance(msg.payload, AircraftState) else None
-                self._receiver[msg.step] = (msg.t_s, receiver)
+                paired = self.pairing.offer_receiver(msg.step, msg.t_s, receiver)
             else:
-                self._drogue[msg.step] = (msg.payload if isinstance(msg.payload, DrogueState)
-                                          else None)
-            if msg.step in self._receiver and msg.step in self._drogue:
-                (t_s, receiver), drogue = self._receiver.pop(msg.step), self._drogue.pop(msg.step)
-                for table in (self._receiver, self._drogue):
-                    for old in [k for k in table if k < msg.step]:
-                        del table[old]
-                self._last_done = msg.step
-                self.steps_computed += 1
-                out.append(ControllerInputs(msg.step, t_s, receiver, drogue))
+                drogue = msg.payload if isinstance(msg.payload, DrogueState) else None
+                paired = self.pairing.offer_drogue(msg.step, msg.t_s, drogue)
+            out.extend(ControllerInputs(p.step, p.t_s, p.receiver, p.drogue) for p in paired)
         return out
+
+    @property
+    def steps_computed(self) -> int:
+        """Steps the controllers computed."""
+        return self.pairing.counts.computed
+
+    def late_ignored(self, stream: Stream) -> int:
+        """Messages of ``stream`` the controllers ignored as late."""
+        return self.pairing.counts.late[_PAIRED[stream]]
 
     def observed_lost(self, stream: Stream) -> int:
         """Steps of ``stream`` the consumer never received, less those still in flight."""
@@ -229,10 +237,15 @@ def fly(seed: int, kind: Perturbation, rate: float, run_s: float = RUN_S) -> Tri
         match = match and observed == c.lost
         counters[stream.value] = {
             "published": c.published, "lost_injected": c.lost, "lost_observed": observed,
-            "delayed": c.delayed, "reordered": c.reordered, "late_ignored": c.late_ignored,
+            "delayed": c.delayed, "reordered": c.reordered,
+            "late_ignored": transport.late_ignored(stream),
         }
+    pairing = transport.pairing.counts
     counters["steps"] = {"published": transport.steps_published,
-                         "computed": transport.steps_computed}
+                         "computed": transport.steps_computed,
+                         "computed_on_held_receiver": pairing.held[PairedStream.RECEIVER],
+                         "computed_on_held_drogue": pairing.held[PairedStream.DROGUE],
+                         "unpaired": pairing.unpaired}
     return TrialOutcome(seed, kind, rate, outcome, bool(compute_metrics(trace).success),
                         trace.breakaway_reason, trace.closure_speed_mps, trace.miss_distance_m,
                         counters, match)
