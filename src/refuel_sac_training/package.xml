@@ -12,6 +12,7 @@
   <exec_depend>python3-numba-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-stable-baselines3-pip</exec_depend>
+  <exec_depend>python3-threadpoolctl-pip</exec_depend>
   <exec_depend>python3-torch-pip</exec_depend>
   <exec_depend>python3-tqdm-pip</exec_depend>
   <exec_depend>refuel_core</exec_depend>

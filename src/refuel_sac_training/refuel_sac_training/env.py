@@ -34,12 +34,16 @@ Speed (issue 19): each tick's guidance tracker and outcome checks run as compile
 and a decision's starting state is the one the last decision ended with, not recomputed.
 ``RendezvousEnv(reference=True)`` keeps the interpreted path; the same seeds and actions give
 the same observations, rewards and outcomes on both (``test/test_env_kernels.py``).
+``reset`` and ``step`` run with one BLAS thread (:func:`one_math_thread`), as the project's
+campaign workers and nodes run (:mod:`refuel_core.threads`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
+import os
 from typing import Any
 
 import gymnasium as gym
@@ -48,6 +52,7 @@ import numpy.typing as npt
 from refuel_core.frames import dcm_body_to_ned, tanker_to_ned
 from refuel_core.records import AircraftState, DrogueState
 from refuel_core.tanker import TankerTrack
+from refuel_core.threads import SINGLE_THREAD_ENV
 from refuel_core.wind.field import build_wind_field
 from refuel_core.wind.wake import BurnhamHallockWake
 from refuel_sac_node.geometry import (
@@ -64,6 +69,7 @@ from refuel_sac_node.guidance_tracker import GuidanceCommand, GuidanceTracker
 from refuel_sac_node.target_filter import DrogueTargetFilter
 from refuel_sim_node.aircraft_params import RECEIVER
 from refuel_sim_node.jsbsim_plant import InitialCondition, JSBSimPlant, PlantParams, PlantStatus
+from threadpoolctl import ThreadpoolController
 
 from refuel_sac_node.config import EnvParams
 from refuel_sac_training import env_kernels
@@ -91,6 +97,27 @@ def action_to_command(action: npt.ArrayLike, params: EnvParams) -> GuidanceComma
     a = np.clip(np.asarray(action, dtype=np.float64).reshape(3), -1.0, 1.0)
     s = params.action.as_tuple()
     return GuidanceCommand(float(a[0] * s[0]), float(a[1] * s[1]), float(a[2] * s[2]))
+
+
+_blas: ThreadpoolController | None = None
+
+
+def one_math_thread() -> contextlib.AbstractContextManager[Any]:
+    """A context in which the BLAS libraries loaded in this process use one thread, restored on
+    exit; nothing where the caller's environment sets a thread count (refuel_core.threads:
+    an explicit setting wins).
+
+    Why: OpenBLAS starts a worker per core; on a 2-core machine shared with other processes a
+    reset's one large product (the Dryden table, 131072 x 3 by 3 x 3) took 60-80 ms on two
+    threads against 0.6 ms on one, and the workers, spinning after it, slowed the ticks that
+    followed (measured at load 3.6: resets 139 -> 70 ms, tick-only decisions 287 -> 366 per
+    second, medians of 8). The products are split by rows, so the numbers do not change."""
+    global _blas
+    if any(name in os.environ for name in SINGLE_THREAD_ENV):
+        return contextlib.nullcontext()
+    if _blas is None:
+        _blas = ThreadpoolController()
+    return _blas.limit(limits=1, user_api="blas")
 
 
 def _terms_dict(terms: RewardTerms) -> dict[str, float]:
@@ -220,6 +247,12 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
 
         ``options["turbulence_scale"]`` (default 1.0, in [0, 1]) multiplies every Dryden sigma
         (a training curriculum; raises ``ValueError`` outside [0, 1] or when not finite)."""
+        with one_math_thread():
+            return self._reset(seed, options)
+
+    def _reset(
+        self, seed: int | None, options: dict[str, Any] | None
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
         super().reset(seed=seed)
         rng = self.np_random
         p = self.params
@@ -350,6 +383,12 @@ class RendezvousEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]]):
         self, action: npt.ArrayLike
     ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """One decision: ``ticks_per_decision`` tracker/plant/drogue ticks under the action."""
+        with one_math_thread():
+            return self._step(action)
+
+    def _step(
+        self, action: npt.ArrayLike
+    ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         if self._drogue is None or self._receiver is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=np.float64).reshape(3)

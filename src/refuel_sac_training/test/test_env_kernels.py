@@ -9,6 +9,7 @@ the tracker on saturating commands and the surrogate off the default track.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 from collections.abc import Callable
@@ -273,3 +274,31 @@ def test_the_compiled_surrogate_is_the_surrogate(track_rad: float) -> None:
         s.reset(0.0)
     np.testing.assert_array_equal(calm[1].advance(0.5, receiver).hose_points_ned_m,
                                   calm[0].advance(0.5, receiver).hose_points_ned_m)
+
+
+# ---------------------------------------------------------------------------- math threads
+def test_one_blas_thread_changes_no_number_and_is_restored(monkeypatch: pytest.MonkeyPatch) -> None:
+    """reset/step run with one BLAS thread (env.one_math_thread): the same episode as with the
+    libraries' own thread counts, which are back as they were after each call."""
+    from threadpoolctl import ThreadpoolController
+
+    from refuel_sac_training import env as env_module
+
+    def blas_threads() -> list[int]:
+        libraries = ThreadpoolController().select(user_api="blas").info()
+        return [int(i["num_threads"]) for i in libraries]
+
+    def episode() -> list[np.ndarray]:
+        with RendezvousEnv() as env:
+            out = [env.reset(seed=10_000)[0]]
+            for k in range(40):
+                out.append(env.step(np.array([0.3, -0.2, 0.1]) * math.sin(k))[0])
+            return out
+
+    before = blas_threads()
+    limited = episode()
+    assert blas_threads() == before
+    monkeypatch.setattr(env_module, "one_math_thread", contextlib.nullcontext)
+    free = episode()
+    for a, b in zip(limited, free, strict=True):
+        np.testing.assert_array_equal(a, b)
