@@ -1,11 +1,12 @@
 """The node graph and the in-process runner fly the same whole missions; the lockstep does not
 depend on the order in which a step's messages arrive.
 
-Every built-in docking controller from the 10 m handover point, and the full SAC-then-AMPC
-chain from the observation area (rendezvous, handover, docking, contact), flown through the
-real node graph (separate processes over DDS, ``refuel mission``) and in process, on a scenario
-with a non-zero tanker track and ``modest`` sensing: the same trajectory to 1e-9 m, the same
-commands and the same outcome.
+Every built-in docking controller from the 10 m handover point, the full SAC-then-AMPC chain
+from the observation area (rendezvous, handover, docking, contact) and the PID behind the SAC
+rendezvous (standby while far, restart at the handover), flown through the real node graph
+(separate processes over DDS, ``refuel mission``) and in process, on a scenario with a non-zero
+tanker track and ``modest`` sensing: the same trajectory to 1e-9 m, the same commands and the
+same outcome.
 
 Then the recorded inputs of the full mission are delivered again to a live mode switch node and
 a live sim node, each step's messages in a shuffled order (and some twice): the decisions, the
@@ -111,6 +112,17 @@ def test_full_mission_graph_equals_in_process(full_mission_bag: Path) -> None:
     # The mission really went through the handover: both controllers flew the receiver.
     sources = _recorded_sources(full_mission_bag)
     assert {"sac", "ampc"} <= sources
+
+
+def test_baseline_behind_the_sac_graph_equals_in_process(tmp_path: Path) -> None:
+    """``refuel mission full --controller pid`` (campaign name ``sac-pid``): the baseline's
+    standby while far and its restart at the handover are the controller's own
+    (refuel_baseline_node.engagement, enabled by the mission plan), so the graph flies them as
+    the in-process runner does, handover included."""
+    bag = _graph_bag(tmp_path, "full", FULL_SEED, ["--controller", "pid"])
+    scenario = load_scenario("full", (f"seed:={FULL_SEED}", "docking_controller:=pid", *WORLD))
+    _assert_same(_in_process(scenario, "pid"), trace_from_bag(bag))
+    assert {"sac", "pid"} <= _recorded_sources(bag)
 
 
 def _recorded_sources(bag_path: Path) -> set[str]:

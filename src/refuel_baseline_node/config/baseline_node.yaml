@@ -20,9 +20,20 @@
 # fuzzy_pid's span_kd went to 0 (no scheduling of kd), the natural end of its box. ndi flies
 # mode ndi; the incremental option (mode indi) is not tuned, and with these rate bandwidths its
 # filtered increments diverge in calm air (tests/test_baseline_ndi.py).
+#
+# engagement: a baseline flying behind the SAC rendezvous (a whole mission) stands by, sending
+# the plant's own command, while it is (or since it was) beyond restart_arm_range_m, and restarts
+# from the state at its entry into handover_range_m (refuel_baseline_node/engagement.py), as the
+# AMPC does with its restart_arm_range_m. The ranges are the mode switch's handover (10 m) and
+# hand-back (10 m + 2 m hysteresis) ranges. enabled is set by the mission plan (true in a whole
+# mission, false for the docking phase alone), so a docking-phase run flies as before.
 baseline_node:
   ros__parameters:
     controller: pid
+    engagement:
+      enabled: false
+      handover_range_m: 10.0
+      restart_arm_range_m: 12.0
     pid:
       anti_windup: clamping
       derivative_tau_s: 0.05

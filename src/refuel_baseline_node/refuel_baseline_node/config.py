@@ -10,6 +10,7 @@ YAML layout (``config/baseline_node.yaml``)::
         ndi: {...}                 # NdiParams
         drogue_estimate: raw       # raw | filtered_predicted (the AMPC's drogue estimate)
         drogue_lead_s: 0.5         # how far ahead the predicted drogue is tracked
+        engagement: {...}          # EngagementParams: standby while far, restart at 10 m
 
 The tuning study (``python -m experiments.baselines.tuning``) writes a file of the same layout.
 """
@@ -30,6 +31,7 @@ from refuel_baseline_node.drogue_estimate import (
     DrogueEstimator,
     EstimatedDrogueController,
 )
+from refuel_baseline_node.engagement import BumplessEngagement, EngagementParams
 from refuel_baseline_node.fuzzy_pid import FuzzyPidController, FuzzyPidParams
 from refuel_baseline_node.ndi import NdiController, NdiParams
 from refuel_baseline_node.pid import PidController, PidParams
@@ -70,12 +72,19 @@ class BaselineNodeParams:
     drogue_lead_s: float = param(
         DEFAULT_DROGUE_LEAD_S, "look-ahead of the predicted drogue under filtered_predicted [s]",
         low=0.0, high=MAX_DROGUE_LEAD_S)
+    engagement: EngagementParams = param(
+        EngagementParams(), "behind a rendezvous controller: standby while far, restart at the "
+        "handover range (refuel_baseline_node.engagement; enabled by the mission plan in a "
+        "whole mission)")
 
 
 def build_controller(params: BaselineNodeParams, kind: BaselineKind | None = None,
                      estimator: DrogueEstimator | None = None) -> Controller:
     """The baseline ``kind`` (default: ``params.controller``) with its parameters, flying on
-    ``estimator``'s drogue when ``params.drogue_estimate`` is ``filtered_predicted``.
+    ``estimator``'s drogue when ``params.drogue_estimate`` is ``filtered_predicted``, behind
+    :class:`~refuel_baseline_node.engagement.BumplessEngagement` when ``params.engagement`` is
+    enabled (a whole mission: the gate judges the drogue as measured, and its restart starts the
+    drogue estimate afresh with the baseline).
 
     Raises:
         ParameterError: ``drogue_estimate`` is ``filtered_predicted`` and no ``estimator`` is
@@ -90,16 +99,20 @@ def build_controller(params: BaselineNodeParams, kind: BaselineKind | None = Non
         inner = FuzzyPidController(params.fuzzy_pid)
     else:
         inner = NdiController(params.ndi)
+    flown: Controller = inner
     if params.drogue_estimate is DrogueEstimate.RAW:
         if estimator is not None:
             raise ParameterError("drogue_estimate", "is raw: a drogue estimator would be unused")
-        return inner
-    if estimator is None:
+    elif estimator is None:
         raise ParameterError(
             "drogue_estimate", "filtered_predicted needs the AMPC's drogue estimate: build the "
             "baseline through refuel_mission.registry (make_controller, or the mission's "
             "controller_node), not baseline_node alone")
-    return EstimatedDrogueController(inner, estimator)
+    else:
+        flown = EstimatedDrogueController(inner, estimator)
+    if params.engagement.enabled:
+        return BumplessEngagement(flown, params.engagement)
+    return flown
 
 
 def default_params_file() -> Path:

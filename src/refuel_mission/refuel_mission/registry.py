@@ -50,7 +50,7 @@ from refuel_baseline_node.drogue_estimate import DrogueEstimate
 from refuel_core.config_files import config_file, node_config_file
 from refuel_core.params import load_params, load_yaml
 from refuel_core.records import Controller
-from refuel_core.scenario import ScenarioParams
+from refuel_core.scenario import MissionPhase, ScenarioParams
 from refuel_graph.names import InvalidNameError, validate_node_name
 from refuel_sac_node.node import SacNodeParams, load_policy
 from refuel_sac_node.policy import SacRendezvousController
@@ -81,6 +81,10 @@ _BASELINE_PERIOD_PARAMETER = {
 #: Baseline parameter that puts the AMPC's drogue estimate in front of a baseline
 #: (refuel_baseline_node.drogue_estimate).
 DROGUE_ESTIMATE_PARAMETER = "drogue_estimate"
+#: Baseline parameter that makes a baseline stand by while far and restart at the handover
+#: range (refuel_baseline_node.engagement): true in a whole mission, where it flies behind the
+#: SAC rendezvous.
+ENGAGEMENT_PARAMETER = "engagement.enabled"
 
 
 @dataclass(frozen=True)
@@ -182,7 +186,9 @@ def node_parameters(name: str, scenario: ScenarioParams) -> tuple[tuple[str, Any
     The control period reaches every law that integrates or differentiates per tick: the
     baselines' ``dt_s`` and the SAC tracker's rate. The AMPC measures its tick from the receiver
     state's time (its ``dt_s`` is the MPC's own prediction step), so it takes the tanker track
-    and whether the drogue is measured only.
+    and whether the drogue is measured only. A baseline also learns whether it flies behind the
+    SAC rendezvous (:data:`ENGAGEMENT_PARAMETER`: a scenario of phase ``full``); the AMPC
+    restarts at the handover range by itself.
     """
     variant = variant_of(name)
     if variant is not None:
@@ -191,7 +197,11 @@ def node_parameters(name: str, scenario: ScenarioParams) -> tuple[tuple[str, Any
     if name == AMPC_NAME:
         return ampc_scenario_parameters(scenario)
     if name in BASELINE_NAMES:
-        return (("controller", name), (_BASELINE_PERIOD_PARAMETER[name], period_s))
+        return (
+            ("controller", name),
+            (_BASELINE_PERIOD_PARAMETER[name], period_s),
+            (ENGAGEMENT_PARAMETER, scenario.phase is MissionPhase.FULL),
+        )
     if name == RENDEZVOUS_NAME:
         return (
             ("tanker_track_rad", scenario.tanker_track_rad),
