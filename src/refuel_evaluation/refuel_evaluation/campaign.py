@@ -10,6 +10,13 @@ system as the whole chain. :func:`paper_comparison` gives each controller its ru
 :data:`FULL_CHAIN_NAME` (``sac-ampc``) flies the whole mission (SAC rendezvous from the
 observation area, then the AMPC), every other controller the docking phase from the 10 m
 handover point, both in the same world (wind, tanker, drogue, sensing).
+
+The other comparison, every docking controller behind the same SAC rendezvous, is a campaign
+name too: ``sac-<docking controller>`` (:data:`FULL_CHAIN_PREFIX`; ``sac-pid``,
+``sac-fuzzy_pid``, ``sac-ndi``, :data:`BEHIND_SAC_NAMES`, and ``sac-<anything the registry
+builds>``, ``sac-pid_fair`` say) flies the whole mission with that controller docking from the
+handover. A baseline behind the SAC stands by while far and restarts at the handover range
+(refuel_baseline_node.engagement), as the AMPC does.
 """
 
 from __future__ import annotations
@@ -30,17 +37,22 @@ from refuel_core.statistics import wilson_interval
 from refuel_core.threads import limit_math_threads
 from refuel_drogue_node.capture import CaptureOutcome
 from refuel_mission.inprocess import run_mission
-from refuel_mission.registry import AMPC_NAME, RENDEZVOUS_NAME, make_controller
+from refuel_mission.registry import AMPC_NAME, BASELINE_NAMES, RENDEZVOUS_NAME, make_controller
 
 from refuel_evaluation.metrics import DockingMetrics, compute_metrics, json_safe
 
 J = TypeVar("J")
 R = TypeVar("R")
 
+#: Prefix of a campaign name that flies the whole mission: the SAC rendezvous, then the docking
+#: controller named after the prefix (``sac-ampc``, ``sac-pid``).
+FULL_CHAIN_PREFIX = f"{RENDEZVOUS_NAME}-"
 #: Campaign name of the paper's whole chain: the SAC rendezvous, then the AMPC docking.
-FULL_CHAIN_NAME = "sac-ampc"
+FULL_CHAIN_NAME = f"{FULL_CHAIN_PREFIX}{AMPC_NAME}"
 #: Docking controller of :data:`FULL_CHAIN_NAME`.
 FULL_CHAIN_DOCKING = AMPC_NAME
+#: The paper's baselines behind the SAC rendezvous (whole missions): the other comparison.
+BEHIND_SAC_NAMES = tuple(f"{FULL_CHAIN_PREFIX}{b}" for b in BASELINE_NAMES)
 #: Embedded scenarios whose approach (phase, start, spread, time limit) a controller flies when
 #: the campaign's scenario is of the other phase: the whole mission and the docking phase.
 APPROACH_SCENARIO = {MissionPhase.FULL: "full", MissionPhase.DOCKING: "default"}
@@ -57,10 +69,29 @@ APPROACH_FIELDS = (
 )
 
 
+def full_chain_docking(controller_name: str) -> str | None:
+    """The docking controller of a whole-mission campaign name (``sac-pid`` -> ``pid``), None
+    for any other name (a docking controller flown from the handover point)."""
+    name = controller_name.strip()
+    if name.startswith(FULL_CHAIN_PREFIX) and len(name) > len(FULL_CHAIN_PREFIX):
+        return name[len(FULL_CHAIN_PREFIX):]
+    return None
+
+
+def docking_name(controller_name: str) -> str:
+    """The registry name of the docking controller a campaign name flies (``sac-pid`` ->
+    ``pid``, ``pid`` -> ``pid``)."""
+    docking = full_chain_docking(controller_name)
+    return controller_name.strip() if docking is None else docking
+
+
 def phase_of(controller_name: str) -> MissionPhase:
-    """The phase a controller is compared over: the whole mission for :data:`FULL_CHAIN_NAME`,
-    the docking phase for every other (the paper's docking controllers)."""
-    return MissionPhase.FULL if controller_name == FULL_CHAIN_NAME else MissionPhase.DOCKING
+    """The phase a controller is compared over: the whole mission for a ``sac-<docking>``
+    name (:data:`FULL_CHAIN_NAME`, :data:`BEHIND_SAC_NAMES`), the docking phase for every other
+    (the paper's docking controllers)."""
+    if full_chain_docking(controller_name) is not None:
+        return MissionPhase.FULL
+    return MissionPhase.DOCKING
 
 
 def same_world(a: ScenarioParams, b: ScenarioParams) -> bool:
@@ -121,20 +152,18 @@ def run_one(scenario: ScenarioParams, controller_name: str, seed: int) -> RunRes
 
     ``controller_name`` is anything :func:`refuel_mission.registry.make_controller` takes (a
     built-in, an entry-point name, ``package.module:callable``): the worker builds the controller
-    itself from that string, so a plug-in never has to be pickled. :data:`FULL_CHAIN_NAME` docks
-    with :data:`FULL_CHAIN_DOCKING` (and needs a FULL scenario). A FULL scenario is flown with
-    the SAC rendezvous first.
+    itself from that string, so a plug-in never has to be pickled. A ``sac-<docking>`` name
+    (:data:`FULL_CHAIN_NAME`, :data:`BEHIND_SAC_NAMES`) docks with the controller after the
+    prefix and needs a FULL scenario. A FULL scenario is flown with the SAC rendezvous first.
     """
     seeded = scenario.with_seed(seed)
-    docking_name = controller_name
-    if controller_name == FULL_CHAIN_NAME:
-        if seeded.phase is not MissionPhase.FULL:
-            raise ValueError(f"{FULL_CHAIN_NAME} flies the whole mission: a FULL scenario")
-        docking_name = FULL_CHAIN_DOCKING
+    docking = docking_name(controller_name)
+    if full_chain_docking(controller_name) is not None and seeded.phase is not MissionPhase.FULL:
+        raise ValueError(f"{controller_name} flies the whole mission: a FULL scenario")
     rendezvous = (
         make_controller(RENDEZVOUS_NAME, seeded) if seeded.phase is MissionPhase.FULL else None
     )
-    result = run_mission(seeded, make_controller(docking_name, seeded), rendezvous)
+    result = run_mission(seeded, make_controller(docking, seeded), rendezvous)
     crossing = result.first_crossing
     closure_normal = crossing.closure_speed_mps if crossing is not None else math.nan
     outcome = crossing.outcome.value if crossing is not None else ""

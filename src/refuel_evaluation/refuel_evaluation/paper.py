@@ -10,6 +10,11 @@ wave off):
   ``fuzzy_pid``, ``ndi`` over the docking phase from the 10 m handover point
   (:func:`refuel_evaluation.campaign.paper_comparison`), plus ``ampc`` over the same docking
   phase, the reference of the ablations;
+* **behind the SAC rendezvous** (:data:`BEHIND_SAC_GROUP`): the other reading of the paper's
+  comparison, ``sac-pid``, ``sac-fuzzy_pid``, ``sac-ndi``: the whole mission of ``sac-ampc``
+  with each baseline docking from the handover (refuel_evaluation.campaign.BEHIND_SAC_NAMES;
+  the baselines stand by while far and restart at the handover range,
+  refuel_baseline_node.engagement);
 * **fair baselines** (:data:`FAIR_GROUP`): each baseline on the AMPC's drogue estimate (its
   drogue filter and predictor; registry variants ``*_fair``);
 * **ablations** (:data:`ABLATION_GROUP`): the AMPC without the incremental observer, without
@@ -46,6 +51,7 @@ from refuel_mission.registry import VARIANTS, base_name, make_controller
 
 from refuel_baseline_node.config import DEFAULT_DROGUE_LEAD_S
 from refuel_evaluation.campaign import (
+    BEHIND_SAC_NAMES,
     FULL_CHAIN_NAME,
     CampaignSummary,
     RunResult,
@@ -66,9 +72,10 @@ from refuel_evaluation.metrics import json_safe
 REPORT_SEED_BASE = 2026000
 #: Default runs per controller: the paper's 100 Monte Carlo runs (paper §5.4).
 DEFAULT_RUNS = 100
-#: Most runs per fair baseline and per ablation by default: half the paper's 100, which keeps a
-#: 100-run report within 30 minutes on two cores (the AMPC without its drogue predictor flies
-#: to the 40 s time limit at 4-13 s per run; measured per-run costs are in the report).
+#: Most runs per baseline behind the SAC, per fair baseline and per ablation by default: half
+#: the paper's 100, which keeps a 100-run report within 30 minutes on two cores (the AMPC
+#: without its drogue predictor flies to the 40 s time limit at 4-13 s per run; measured per-run
+#: costs are in the report).
 DEFAULT_ABLATION_RUNS = 50
 #: Default worker processes: the two cores of the reference machine (DESIGN §7).
 DEFAULT_WORKERS = 2
@@ -150,6 +157,7 @@ class ReportGroup(enum.Enum):
     """The sections of the report a controller's campaign belongs to."""
 
     PAPER = "paper"
+    BEHIND_SAC = "behind_sac"
     FAIR = "fair"
     ABLATION = "ablation"
 
@@ -172,6 +180,14 @@ PAPER_GROUP = (
     ReportEntry("ndi", ReportGroup.PAPER, "nonlinear dynamic inversion, docking phase"),
     ReportEntry("ampc", ReportGroup.PAPER, "the shipped AMPC alone, docking phase from 10 m"),
 )
+#: The paper's baselines behind the SAC rendezvous (whole missions, as ``sac-ampc``): the other
+#: comparison (report section "Behind the SAC rendezvous").
+BEHIND_SAC_GROUP = tuple(
+    ReportEntry(name, ReportGroup.BEHIND_SAC,
+                f"SAC rendezvous from the observation area, then {label} (whole mission)")
+    for name, label in zip(BEHIND_SAC_NAMES, ("the cascaded PID", "the fuzzy PID", "the NDI"),
+                           strict=True)
+)
 #: The baselines on the AMPC's drogue estimate.
 FAIR_GROUP = tuple(
     ReportEntry(f"{b}_fair", ReportGroup.FAIR, VARIANTS[f"{b}_fair"].description)
@@ -184,7 +200,7 @@ ABLATION_GROUP = tuple(
                  "ampc_paper")
 )
 #: Every campaign of the report, in report order.
-REPORT_ENTRIES = (*PAPER_GROUP, *FAIR_GROUP, *ABLATION_GROUP)
+REPORT_ENTRIES = (*PAPER_GROUP, *BEHIND_SAC_GROUP, *FAIR_GROUP, *ABLATION_GROUP)
 #: The ablations' reference.
 ABLATION_REFERENCE = "ampc"
 #: Docking controllers of the crosswind case: the paper's three and the AMPC, then each PID
@@ -221,7 +237,8 @@ class PaperReportConfig:
     """What one report flies.
 
     ``runs`` per controller of Tables 2 and 3 (>= 1), seeds ``seed_base + i``;
-    ``ablation_runs`` per fair baseline and ablation (None: ``runs``, at most
+    ``ablation_runs`` per baseline behind the SAC, fair baseline and ablation (None: ``runs``, at
+    most
     :data:`DEFAULT_ABLATION_RUNS`), the first seeds of the same list; ``workers`` processes;
     ``time_limit_s`` (None: each scenario's own) caps every run, for quick checks only;
     ``entries``: the campaigns (default all, :data:`REPORT_ENTRIES`); ``crosswind``: fly the
@@ -258,14 +275,14 @@ class PaperReportConfig:
 
     @property
     def side_runs(self) -> int:
-        """Runs per fair baseline and per ablation."""
+        """Runs per baseline behind the SAC, per fair baseline and per ablation."""
         if self.ablation_runs is not None:
             return self.ablation_runs
         return min(self.runs, DEFAULT_ABLATION_RUNS)
 
     def seeds_of(self, entry: ReportEntry) -> list[int]:
         """The seeds ``entry`` flies: :attr:`seeds`, or their first :attr:`side_runs` for the
-        fair baselines and the ablations."""
+        baselines behind the SAC, the fair baselines and the ablations."""
         n = self.runs if entry.group is ReportGroup.PAPER else self.side_runs
         return list(range(self.seed_base, self.seed_base + n))
 
@@ -359,7 +376,8 @@ def run_paper_report(
     jobs = [(scenarios[e.name], e.name, seed) for e in config.entries
             for seed in config.seeds_of(e)]
     say(f"refuel paper: {len(config.entries)} controllers, {config.runs} runs each for Tables 2 "
-        f"and 3 and {config.side_runs} per fair baseline and ablation: {len(jobs)} runs on "
+        f"and 3 and {config.side_runs} per baseline behind the SAC, fair baseline and ablation: "
+        f"{len(jobs)} runs on "
         f"{config.workers} worker(s), seeds from {config.seed_base}")
     start = time.perf_counter()
     flown = map_with_progress(_timed_run, jobs, config.workers, "refuel paper", progress)
@@ -483,6 +501,26 @@ TABLE2_REASONS = {
     "ampc": "Not in the paper: the AMPC alone over the docking phase, the ablations' "
             "reference.",
 }
+#: Which comparison Tables 2 and 3 make, and what the rows behind the SAC rendezvous are.
+BEHIND_SAC_TEXT = (
+    "Tables 2 and 3 compare the controllers **the way we read the paper**: its §5.3 is the "
+    "'Verification and Comparison of High-Precision Trajectory Tracking in the Docking Phase', "
+    "with the fuzzy PID and the NDI 'selected as baseline comparison algorithms for "
+    "verification in identical scenarios', and its figures follow the last 10 m; it does not "
+    "say whether its baselines flew behind the SAC rendezvous. So Tables 2 and 3 fly each "
+    "baseline over the docking phase from the 10 m handover point and `sac-ampc` as the whole "
+    "mission, in one world. The rows here are the other reading: each baseline docking behind "
+    "the same SAC rendezvous from the observation area, the whole mission as `sac-ampc` flies "
+    "it (same world and seeds; `refuel montecarlo --controllers sac-ampc,sac-pid,sac-fuzzy_pid,"
+    "sac-ndi`). Every controller computes from the start of the mission, so a baseline stands "
+    "by while it is beyond 12 m (sending the plant's own command, integrators as reset) and "
+    "restarts from the state at its entry into 10 m, exactly as a docking-phase run starts "
+    "(refuel_baseline_node/engagement.py; the AMPC restarts the same way). The SAC hands over "
+    "at its docking gate, not at rest behind the drogue: on tuning seeds 1000-1019 at 0.1-3.4 "
+    "m/s of closure, lateral and vertical rates up to 3.1 and 3.6 m/s and offsets up to 3.1 m "
+    "sideways and 6.5 m below, where a docking-phase run starts within about 1.1 m of the "
+    "drogue's axis at the drogue's own velocity, the starts the baselines were tuned from."
+)
 #: What every Table 2 comparison shares (stated once under the table).
 TABLE2_COMMON = (
     "RMSE: Y and Z against the drogue, X against the planned closure profile (0.8 m/s reached "
@@ -640,9 +678,9 @@ def fair_lead_s(name: str) -> float:
 
 
 def projected_s(report: PaperReport, runs: int, side_runs: int, workers: int) -> float:
-    """Wall time [s] a report of ``runs`` (Tables 2 and 3) and ``side_runs`` (fair baselines,
-    ablations) per controller would take on ``workers`` processes at this report's mean
-    per-run costs (crosswind left out: six runs)."""
+    """Wall time [s] a report of ``runs`` (Tables 2 and 3) and ``side_runs`` (baselines behind
+    the SAC, fair baselines, ablations) per controller would take on ``workers`` processes at
+    this report's mean per-run costs (crosswind left out: six runs)."""
     groups = {e.name: e.group for e in report.config.entries}
     total = sum(t * (runs if groups[n] is ReportGroup.PAPER else side_runs)
                 for n, t in report.run_s.items())
@@ -745,13 +783,14 @@ def report_markdown(report: PaperReport, figures: dict[str, str]) -> str:
         "# refuel: the paper's evaluation reproduced",
         "",
         f"{c.runs} runs per controller of Tables 2 and 3 (seeds {c.seeds[0]}..{c.seeds[-1]}), "
-        f"{c.side_runs} per fair baseline and per ablation (the first of those seeds); seed "
+        f"{c.side_runs} per baseline behind the SAC, per fair baseline and per ablation (the "
+        f"first of those seeds); seed "
         f"base {c.seed_base} (the default {REPORT_SEED_BASE} was never used for a design or "
         f"tuning decision); the paper ran {PAPER_RUNS}. World: embedded scenario "
         f"`{WORLD_SCENARIO}` "
         "(paper §5, Table 1: tanker at 6000 m and 120 m/s, Burnham-Hallock wake Gamma0 = 450 "
         "m^2/s, rc = 1.5 m, Dryden sigma_w = 3.0 m/s, bow wave off; docs/scenarios.md). "
-        "`sac-ampc` flies the whole mission (scenario `"
+        "`sac-ampc` (and every `sac-*` row) flies the whole mission (scenario `"
         f"{world[FULL_CHAIN_NAME].name if FULL_CHAIN_NAME in world else 'full'}`), every other "
         "controller the docking phase from the 10 m handover point; every figure is taken over "
         f"the docking phase.{capped}",
@@ -760,8 +799,8 @@ def report_markdown(report: PaperReport, figures: dict[str, str]) -> str:
         f"campaign runs and {len(report.crosswind)} crosswind runs, {per_run:.2f} s of wall time "
         "per run overall). Mean wall time of one run in its worker [s]: "
         + ", ".join(f"`{n}` {t:.2f}" for n, t in report.run_s.items()) + f". At these costs "
-        f"a report of {DEFAULT_RUNS} runs ({DEFAULT_ABLATION_RUNS} per fair baseline and "
-        f"ablation) would take about "
+        f"a report of {DEFAULT_RUNS} runs ({DEFAULT_ABLATION_RUNS} per baseline behind the SAC, "
+        f"fair baseline and ablation) would take about "
         f"{projected_s(report, DEFAULT_RUNS, DEFAULT_ABLATION_RUNS, c.workers) / 60:.0f} min "
         f"on {c.workers} worker(s).",
         "",
@@ -783,6 +822,23 @@ def report_markdown(report: PaperReport, figures: dict[str, str]) -> str:
         parts += [f"![success by both rules against the paper's]({figures['success']})", ""]
     if "miss" in figures:
         parts += [f"![terminal miss against closure speed, every run]({figures['miss']})", ""]
+    behind = [e.name for e in c.entries if e.group is ReportGroup.BEHIND_SAC]
+    if behind:
+        ref = FULL_CHAIN_NAME if FULL_CHAIN_NAME in report.summaries else None
+        parts += [
+            "## Behind the SAC rendezvous: the other comparison",
+            "",
+            BEHIND_SAC_TEXT + f" Differences are against `{FULL_CHAIN_NAME}` ({c.runs} runs; "
+            f"these rows fly the first {c.side_runs} of its seeds).",
+            "",
+            _group_table(report, ([ref] if ref else []) + behind, ref),
+            "",
+            "Breakaways by cause: " + "; ".join(
+                f"`{n}` " + (", ".join(f"{cause} {k}" for cause, k in
+                                       report.summaries[n].breakaway_causes) or "none")
+                for n in behind) + ".",
+            "",
+        ]
     fair = [e.name for e in c.entries if e.group is ReportGroup.FAIR]
     if fair:
         paper_baselines = [n for n in ("pid", "fuzzy_pid", "ndi") if n in report.summaries]
@@ -1018,6 +1074,7 @@ def write_report(report: PaperReport, out: Path) -> list[Path]:
 
 __all__ = [
     "ABLATION_GROUP",
+    "BEHIND_SAC_GROUP",
     "CROSSWIND_CONTROLLERS",
     "DEFAULT_RUNS",
     "FAIR_GROUP",

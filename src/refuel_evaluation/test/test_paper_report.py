@@ -52,6 +52,7 @@ def test_every_campaign_flies_its_runs(tiny: tuple[PaperReport, Path]) -> None:
         assert [r.seed for r in results] == [REPORT_SEED_BASE]
         assert results[0].metrics.duration_s > 0.5, name
     assert report.scenarios["sac-ampc"].phase.value == "full"
+    assert report.scenarios["sac-pid"] == report.scenarios["sac-ampc"]
     assert report.scenarios["pid"].phase.value == "docking"
     assert [r.controller for r in report.crosswind] == list(CROSSWIND_CONTROLLERS)
     assert all(r.max_aileron_deg > 0.0 for r in report.crosswind)
@@ -60,9 +61,12 @@ def test_every_campaign_flies_its_runs(tiny: tuple[PaperReport, Path]) -> None:
 def test_the_report_has_the_papers_tables_beside_ours(tiny: tuple[PaperReport, Path]) -> None:
     _, out = tiny
     text = (out / REPORT_FILE).read_text()
-    for heading in ("## Table 2", "## Table 3", "## Fair baselines", "## Ablations",
-                    "## Crosswind at 12 s", "## SAC versus DDPG"):
+    for heading in ("## Table 2", "## Table 3", "## Behind the SAC rendezvous",
+                    "## Fair baselines", "## Ablations", "## Crosswind at 12 s",
+                    "## SAC versus DDPG"):
         assert heading in text
+    # Which comparison is the paper's, and the other one beside it.
+    assert "the way we read the paper" in text and "the other reading" in text
     for figures in PAPER_FIGURES.values():
         assert figures.label in text
     # The paper's figures beside ours, both rules, both RMSE windows, a note per row.
@@ -105,9 +109,10 @@ def test_a_bad_configuration_names_its_field(field: str, value: float) -> None:
         PaperReportConfig(**kwargs)
 
 
-def test_fair_baselines_and_ablations_fly_at_most_fifty_runs_by_default() -> None:
+def test_side_groups_fly_at_most_fifty_runs_by_default() -> None:
     config = PaperReportConfig(runs=100)
     by_group = {e.group: len(config.seeds_of(e)) for e in REPORT_ENTRIES}
-    assert by_group == {ReportGroup.PAPER: 100, ReportGroup.FAIR: 50, ReportGroup.ABLATION: 50}
+    assert by_group == {ReportGroup.PAPER: 100, ReportGroup.BEHIND_SAC: 50,
+                        ReportGroup.FAIR: 50, ReportGroup.ABLATION: 50}
     assert PaperReportConfig(runs=100, ablation_runs=100).side_runs == 100
     assert PaperReportConfig(runs=3).side_runs == 3

@@ -6,7 +6,11 @@ paper_comparison`): ``sac-ampc`` is the whole chain, the SAC rendezvous from the
 area (50 m behind and 10 m below the drogue) then the AMPC docking (phase ``full``); every other
 controller (``ampc``, ``pid``, ``fuzzy_pid``, ``ndi``, plug-ins) flies the docking phase from the
 10 m handover point (phase ``docking``), the phase over which the paper compares its docking
-controllers. Both fly SCENARIO's world (wind, tanker, drogue, sensing; default ``default``, the
+controllers (paper §5.3: "Verification and Comparison of High-Precision Trajectory Tracking in the
+Docking Phase"). The other comparison is a name away: ``sac-pid``, ``sac-fuzzy_pid``, ``sac-ndi``
+(and ``sac-<any docking controller>``, ``sac-pid_fair`` say) fly the whole mission with that
+controller docking behind the SAC rendezvous, as ``sac-ampc`` does with the AMPC. Both fly
+SCENARIO's world (wind, tanker, drogue, sensing; default ``default``, the
 paper's): a controller whose phase is SCENARIO's flies SCENARIO itself, the other takes the
 approach (start, spread, time limit) of the embedded scenario of its phase (``full`` or
 ``default``), so ``default`` and ``full`` pair up. Every metric is taken over the docking phase
@@ -28,10 +32,10 @@ metrics under the names of ``refuel mission --json`` (:meth:`refuel_evaluation.c
 CampaignSummary.as_json`).
 
 ``--controllers`` takes registry names (built-ins, installed ``refuel.controllers`` entry points),
-``package.module:callable`` specs and ``sac-ampc``. Each is checked here before any run (a
-plug-in is built once; one that cannot be built is a usage error, exit status 2, naming it); the
-workers then build their own controller from the same string, so nothing but the string crosses
-process boundaries.
+``package.module:callable`` specs and ``sac-<docking controller>`` (``sac-ampc``, ``sac-pid``).
+Each is checked here before any run (a plug-in is built once; one that cannot be built is a
+usage error, exit status 2, naming it); the workers then build their own controller from the
+same string, so nothing but the string crosses process boundaries.
 
 A campaign stopped by SIGINT (Ctrl-C) or SIGTERM stops its workers, writes nothing (no table
 that looks complete) and exits 130 / 143 (docs/exit-statuses.md).
@@ -92,17 +96,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="?",
         default="default",
         help="embedded scenario name or YAML path: the world every controller flies (default: "
-        "default, the paper's); sac-ampc flies it as the whole mission (SAC rendezvous from the "
-        "observation area, then AMPC), every other controller the docking phase from the 10 m "
-        "handover point",
+        "default, the paper's); sac-ampc (and sac-pid, sac-fuzzy_pid, sac-ndi, ...) flies it "
+        "as the whole mission (SAC rendezvous from the observation area, then that docking "
+        "controller), every other controller the docking phase from the 10 m handover point",
     )
     parser.add_argument(
         "--controllers",
         default="pid",
         metavar="A,B,PKG.MOD:MAKE",
-        help="comma-separated controllers: sac-ampc (the whole chain), ampc, pid, fuzzy_pid, "
-        "ndi, installed refuel.controllers entry points, package.module:callable (docking "
-        "phase)",
+        help="comma-separated controllers: sac-ampc (the whole chain), sac-pid, sac-fuzzy_pid, "
+        "sac-ndi (a baseline behind the SAC rendezvous; sac-NAME for any docking controller), "
+        "ampc, pid, fuzzy_pid, ndi, installed refuel.controllers entry points, "
+        "package.module:callable (docking phase)",
     )
     parser.add_argument(
         "--runs", "--seeds", dest="runs", type=int, default=100,
@@ -141,8 +146,7 @@ def run(args: argparse.Namespace) -> int:
     from refuel_core.params import ParameterError
     from refuel_core.scenarios import load_scenario
     from refuel_evaluation.campaign import (
-        FULL_CHAIN_DOCKING,
-        FULL_CHAIN_NAME,
+        docking_name,
         markdown_table,
         paper_comparison,
         plot_campaign,
@@ -169,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(str(exc), EXIT_USAGE) from None
     for name in names:
         try:
-            docking_source(FULL_CHAIN_DOCKING if name == FULL_CHAIN_NAME else name, flown[name])
+            docking_source(docking_name(name), flown[name])
         except ControllerError as exc:
             raise CliError(str(exc), EXIT_USAGE) from None
     seeds = list(range(args.seed_base, args.seed_base + args.runs))

@@ -2,12 +2,13 @@
 [--json]``: the paper's evaluation in one command.
 
 Flies Tables 2 and 3 (``sac-ampc`` as the whole mission, the baselines and the AMPC over the
-docking phase from 10 m), the fair baselines (on the AMPC's drogue estimate), the AMPC
-ablations and the crosswind case of paper §5.3.2, reads the kept SAC-versus-DDPG training runs,
-and writes ``report.md`` (our figures beside the paper's, a note per row on where and why they
-differ), its PNG plots, ``report.json`` and ``runs.csv`` into ``--out``. The logic is
-:mod:`refuel_evaluation.paper`; progress (a bar over every run) goes to stderr, ``--json``
-prints ``report.json``'s object on stdout.
+docking phase from 10 m), the baselines behind the SAC rendezvous (``sac-pid``,
+``sac-fuzzy_pid``, ``sac-ndi``: whole missions, the other comparison), the fair baselines (on
+the AMPC's drogue estimate), the AMPC ablations and the crosswind case of paper §5.3.2, reads
+the kept SAC-versus-DDPG training runs, and writes ``report.md`` (our figures beside the
+paper's, a note per row on where and why they differ), its PNG plots, ``report.json`` and
+``runs.csv`` into ``--out``. The logic is :mod:`refuel_evaluation.paper`; progress (a bar over
+every run) goes to stderr, ``--json`` prints ``report.json``'s object on stdout.
 
 Run ``i`` of every controller flies seed ``SEED_BASE + i``; the default base
 (``refuel_evaluation.paper.REPORT_SEED_BASE``) was never used to design or tune anything.
@@ -37,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"runs per controller of Tables 2 and 3 (default {DEFAULT_RUNS}, "
                         "the paper's)")
     parser.add_argument("--ablation-runs", type=int, default=None,
-                        help="runs per fair baseline and per ablation (default: --runs, at "
+                        help="runs per baseline behind the SAC, per fair baseline and per ablation "
+                        "(default: --runs, at "
                         f"most {DEFAULT_ABLATION_RUNS}, to keep a 100-run report within 30 "
                         "min on two cores)")
     parser.add_argument("--seed-base", type=int, default=REPORT_SEED_BASE,
@@ -91,7 +93,8 @@ def run(args: argparse.Namespace) -> int:
           + ", ".join(str(p) for p in written), file=sys.stderr, flush=True)
     projected = projected_s(report, DEFAULT_RUNS, DEFAULT_ABLATION_RUNS, config.workers)
     print(f"refuel paper: at these per-run costs a default report ({DEFAULT_RUNS} runs, "
-          f"{DEFAULT_ABLATION_RUNS} per fair baseline and ablation) takes about "
+          f"{DEFAULT_ABLATION_RUNS} per baseline behind the SAC, fair baseline and ablation) "
+          "takes about "
           f"{projected / 60:.0f} min on {config.workers} worker(s)", file=sys.stderr, flush=True)
     if args.json:
         print(json.dumps(report_json(report)), flush=True)
