@@ -40,7 +40,8 @@ def test_scenario_crosswind_blows_the_drogue_and_the_receiver() -> None:
     calm = calm_scenario(time_limit_s=9.0, start_tanker_m=(-6.0, 0.0, 0.0))
     gusty = replace(calm, wind=replace(calm.wind, crosswind=GUST))
     still, blown = _station_keeping(calm), _station_keeping(gusty)
-    assert not still.trace.breakaway and not blown.trace.breakaway
+    # Both hold on until the time limit, where the switch ends the undecided runs.
+    assert still.trace.breakaway_reason == blown.trace.breakaway_reason == "time_limit"
     # The hose-drogue drifts towards the gust's side (+Y), which it does not in calm air.
     dy_still = _drogue_y_tanker_m(calm, still)
     dy_blown = _drogue_y_tanker_m(gusty, blown)

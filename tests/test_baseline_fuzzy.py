@@ -35,7 +35,8 @@ def _fuzzy(reference: ReferenceParams) -> FuzzyPidController:
 
 def test_fuzzy_pid_holds_station_in_calm_air() -> None:
     trace = run_docking(calm_scenario(), _fuzzy(HOLD)).trace
-    assert not trace.crossed and not trace.breakaway  # held until the time limit
+    # Held until the time limit, where the switch ends the undecided run.
+    assert not trace.crossed and trace.breakaway_reason == "time_limit"
     settled = station_keeping_error_m(trace)[trace.t_s >= 10.0]
     assert np.max(np.abs(settled)) < STATION_BOUND_M
 

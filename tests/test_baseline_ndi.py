@@ -30,7 +30,8 @@ STATION_BOUND_M = 0.15
 
 def test_ndi_holds_station_in_calm_air() -> None:
     trace = run_docking(calm_scenario(), NdiController(replace(SHIPPED, reference=HOLD))).trace
-    assert not trace.crossed and not trace.breakaway  # held until the time limit
+    # Held until the time limit, where the switch ends the undecided run.
+    assert not trace.crossed and trace.breakaway_reason == "time_limit"
     settled = station_keeping_error_m(trace)[trace.t_s >= 10.0]
     assert np.max(np.abs(settled)) < STATION_BOUND_M
 
@@ -42,7 +43,8 @@ def test_indi_holds_station_in_calm_air() -> None:
     air; with the code defaults' bandwidths it holds within 0.1 m."""
     params = replace(NdiParams(), reference=HOLD, mode=InversionMode.INDI)
     trace = run_docking(calm_scenario(), NdiController(params)).trace
-    assert not trace.crossed and not trace.breakaway  # held until the time limit
+    # Held until the time limit, where the switch ends the undecided run.
+    assert not trace.crossed and trace.breakaway_reason == "time_limit"
     settled = station_keeping_error_m(trace)[trace.t_s >= 10.0]
     assert np.max(np.abs(settled)) < STATION_BOUND_M
 

@@ -32,7 +32,8 @@ STATION_BOUND_M = 0.15
 def station_keeping_errors(controller: object) -> tuple[np.ndarray, np.ndarray]:
     """(t, tracking error) of 20 s of station keeping in calm air."""
     trace = run_docking(calm_scenario(), controller).trace  # type: ignore[arg-type]
-    assert not trace.crossed and not trace.breakaway  # held until the time limit
+    # Held until the time limit, where the switch ends the undecided run.
+    assert not trace.crossed and trace.breakaway_reason == "time_limit"
     return trace.t_s, station_keeping_error_m(trace)
 
 

@@ -109,7 +109,8 @@ def test_mission_flies_a_module_callable_in_the_graph(tmp_path: Path) -> None:
     summary = json.loads((bags[0] / "summary.json").read_text())
     assert summary["controller"] == SPEC and summary["controller_name"] == ENTRY_POINT
     assert summary["duration_s"] == pytest.approx(TIME_LIMIT_S)
-    assert not summary["breakaway"]
+    # Undecided at the time limit: the switch ends the run there.
+    assert summary["breakaway_cause"] == "time_limit"
 
 
 def test_mission_refuses_a_bad_controller(tmp_path: Path) -> None:
