@@ -66,10 +66,10 @@ from refuel_evaluation.metrics import json_safe
 
 # --- seeds and sizes ---------------------------------------------------------------------------
 
-#: Default seed base of the report: 2026000, a base never used for a design or tuning decision
-#: (the project designed and tuned on seeds 0-99, 1000+ (tuning, faults), 5000-5002, 5151,
-#: 424243, 777000-777019, 888000-888029 and 999000-999039); fixed here before any report ran.
-REPORT_SEED_BASE = 2026000
+#: Default seed base of the report: 2027000, a base never used for a design or tuning decision
+#: (docs/seeds.md lists the seeds that were); fixed here before any report ran on it. It
+#: replaced 2026000 once the AMPC changed after that base's figures had been read.
+REPORT_SEED_BASE = 2027000
 #: Default runs per controller: the paper's 100 Monte Carlo runs (paper §5.4).
 DEFAULT_RUNS = 100
 #: Most runs per baseline behind the SAC, per fair baseline and per ablation by default: half

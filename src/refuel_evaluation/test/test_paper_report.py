@@ -39,7 +39,8 @@ def tiny(tmp_path_factory: pytest.TempPathFactory) -> tuple[PaperReport, Path]:
 
 def test_the_default_seed_base_is_outside_every_design_seed() -> None:
     design = [range(0, 100), range(1000, 2_000_000), range(5000, 5003), range(777000, 777020),
-              range(888000, 888030), range(999000, 999040)]
+              range(888000, 888030), range(999000, 999040),
+              range(2026000, 2026100)]  # the retired report base (docs/seeds.md)
     assert PaperReportConfig().seed_base == REPORT_SEED_BASE
     assert all(REPORT_SEED_BASE + i not in r for r in design for i in range(100))
     assert REPORT_SEED_BASE not in (424243, 5151)
