@@ -39,8 +39,11 @@ RATES = (0.01, 0.10)
 #: profile's 100 resolve the issue's 1-point bound on the success drop at 1 %).
 SEEDS = {Profile.QUICK: 3, Profile.FULL: 100}
 BREAKAWAY_TRIALS = {Profile.QUICK: 2, Profile.FULL: 20}
-#: Simulated time of a run [s] (the AMPC docks the default scenario at about 11 s).
-RUN_S = 14.0
+#: Simulated time limit of a run [s]: the default scenario's own. A shorter cap (14 s, once the
+#: AMPC's typical docking time) made success a race with the cap: on seeds 1000-1099 only 51
+#: of 100 unperturbed runs docked inside 14 s (a wave-off costs about 10 s), so a cycle's
+#: fallback that delayed a docking by a tenth of a second counted as a lost docking.
+RUN_S = 40.0
 #: Window of the start of the persistent failure in the breakaway trials [s].
 PERSISTENT_WINDOW_S = (1.0, 4.0)
 #: Largest success drop the issue allows at the 1 % injection rate [-].
