@@ -56,17 +56,21 @@ def domain_in_use(domain_id: int) -> bool:
 
 
 def pick_domain_id() -> int:
-    """A domain id in 1..100 that no participant on this host uses and this process has not
-    handed out before. Raises RuntimeError when all are busy."""
+    """A domain id in 1..100 that no participant on this host uses, preferring one this process
+    has not handed out before (a graph it started a moment ago may not have announced itself
+    yet). Once every id has been handed out (a fault suite runs hundreds of graphs one after
+    another in one process), an id handed out before that no participant uses now is handed out
+    again. Raises RuntimeError when all are busy."""
     span = MAX_TEST_DOMAIN - MIN_TEST_DOMAIN + 1
     start = os.getpid() % span
+    candidates = [MIN_TEST_DOMAIN + (start + k) % span for k in range(span)]
     with _lock:
-        for k in range(span):
-            candidate = MIN_TEST_DOMAIN + (start + k) % span
-            if candidate in _issued or domain_in_use(candidate):
-                continue
-            _issued.add(candidate)
-            return candidate
+        for reuse in (False, True):
+            for candidate in candidates:
+                if (candidate in _issued) is not reuse or domain_in_use(candidate):
+                    continue
+                _issued.add(candidate)
+                return candidate
     raise RuntimeError("no free ROS domain id in 1..100 on this host")
 
 
