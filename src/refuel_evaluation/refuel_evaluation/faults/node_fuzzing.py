@@ -101,15 +101,20 @@ def _watchdog() -> Iterator[None]:
 
 
 class CapturingPublisher:
-    """Stands in for a :class:`~refuel_graph.runtime.Publisher`: keeps every message."""
+    """Stands in for a :class:`~refuel_graph.runtime.Publisher`: counts every message and the
+    ones with a non-finite number, judged as published. It keeps none: 10,000 messages per
+    topic kept (as deep copies) made the collector's full passes over them take more than
+    :data:`HANDLER_LIMIT_S` inside a handler under load, at the same allocation every run."""
 
     def __init__(self, topic: str) -> None:
         self.topic = topic
-        self.messages: list[Any] = []
+        self.published = 0
+        self.non_finite = 0
 
     def publish(self, msg: Any, **_kw: Any) -> None:
-        """Keep ``msg`` (a deep copy: nodes reuse their messages for replay)."""
-        self.messages.append(copy.deepcopy(msg))
+        """Count ``msg`` (and whether any number in it is non-finite)."""
+        self.published += 1
+        self.non_finite += non_finite_numbers(msg) > 0
 
 
 def non_finite_numbers(msg: Any) -> int:
@@ -315,9 +320,8 @@ def _fuzz(target: Target, n: int, rng: np.random.Generator,
         if bad_cause is not None:
             figures.bad_commands_sent += 1
             figures.bad_commands_counted += after[bad_cause.value] - before[bad_cause.value] == 1
-    published = {fake.topic: len(fake.messages) for fake in target.fakes}
-    non_finite = {fake.topic: sum(non_finite_numbers(m) > 0 for m in fake.messages)
-                  for fake in target.fakes}
+    published = {fake.topic: fake.published for fake in target.fakes}
+    non_finite = {fake.topic: fake.non_finite for fake in target.fakes}
     for topic, f in per_topic.items():
         where = f"{target.name} {topic}"
         if f.exceptions:
