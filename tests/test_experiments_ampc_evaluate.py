@@ -6,6 +6,7 @@ closure and the receiver variation on flown paper-scenario seeds."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -92,8 +93,11 @@ def test_a_slow_crossing_is_judged_along_the_tilted_plane_normal() -> None:
     sinks relative to the drogue at the crossing, so the closure along the plane's normal, the
     one DESIGN §5 judges, is below 0.5 m/s. The record keeps both, and the plane-normal closure
     is the translational one, -(relative velocity) . n, to within the plane's turn over a tick.
-    The probe, not latched, goes on past the plane, and the mode switch breaks away for it."""
-    record = run_seed(load_scenario("paper", ()), load_ampc_params(), 4)
+    The probe, not latched, goes on past the plane, and the mode switch breaks away for it.
+    Flown without the wave-off's look-ahead: with it the AMPC waves off twice and then docks,
+    and the crossing this test judges is no longer flown."""
+    params = replace(load_ampc_params(), wave_off_lookahead_s=0.0)
+    record = run_seed(load_scenario("paper", ()), params, 4)
     m = record.result.metrics
     assert not m.success and m.miss_distance_m <= CAPTURE_RADIUS_M
     assert m.breakaway_reason == "probe_past_drogue_plane"
