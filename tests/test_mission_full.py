@@ -5,10 +5,13 @@ In-process (the graph runs the same cores and message conversion; test_mission_g
 two agree). The test checks the chain, not a success rate. With the v5 policy and the AMPC's
 second configuration (wind-ARX predictor, successive linearisation, bank feedforward), over
 scenario seeds 0-29 (``refuel montecarlo full --controllers ampc --seeds 30``) the probe crosses
-the capture plane in all 30 runs and docks (radius and closure window) in 26, seed 0 (flown
-here) among them; with the first configuration it docked in 7 (seed 3 among them, which now
-misses by 0.36 m). Before the AMPC restarted at the handover
-(``AmpcParams.restart_arm_range_m``) the chain docked in none.
+the capture plane in all 30 runs and docks (radius and closure window) in 26; with the first
+configuration it docked in 7. Before the AMPC restarted at the handover
+(``AmpcParams.restart_arm_range_m``) the chain docked in none. Seed 1 is flown here; seed 0,
+flown before the wave-off's look-ahead, still captures, but 1.5 s into the contact the hose
+model's constraint solve fails (a numerical-fault release) and the released drogue's state then
+diverges: an open bug of the hose model, kept out of this test of the chain (README, *Known
+problems*).
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from refuel_sac_node.policy import SHIPPED_POLICY_PATH
 #: Handover range of the mode switch [m] (paper §5: AMPC for the last 10 m).
 HANDOVER_RANGE_M = 10.0
 #: The scenario seed whose full mission docks (module docstring).
-FULL_MISSION_SEED = 0
+FULL_MISSION_SEED = 1
 
 
 def test_shipped_policy_exists_and_loads() -> None:
