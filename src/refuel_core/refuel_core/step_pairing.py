@@ -106,25 +106,30 @@ class StepPairing(Generic[R, D]):
 
     def offer_receiver(self, step: int, t_s: float, receiver: R) -> list[PairedStep[R, D]]:
         """The receiver state of ``step`` stamped ``t_s`` [s] arrived; the steps to compute."""
-        if step <= self.last_step:
-            self.counts.late[PairedStream.RECEIVER] += 1
+        out = self._accept(PairedStream.RECEIVER, step)
+        if out is None:
             return []
-        out = self._supersede(step)
         self._receiver[step] = (t_s, receiver)
-        if self._held_receiver is None or step > self._held_receiver[0]:
-            self._held_receiver = (step, receiver)
+        self._held_receiver = (step, receiver)
         return out + self._complete(step)
 
     def offer_drogue(self, step: int, t_s: float, drogue: D) -> list[PairedStep[R, D]]:
         """The drogue state of ``step`` stamped ``t_s`` [s] arrived; the steps to compute."""
-        if step <= self.last_step:
-            self.counts.late[PairedStream.DROGUE] += 1
+        out = self._accept(PairedStream.DROGUE, step)
+        if out is None:
             return []
-        out = self._supersede(step)
         self._drogue[step] = (t_s, drogue)
-        if self._held_drogue is None or step > self._held_drogue[0]:
-            self._held_drogue = (step, drogue)
+        self._held_drogue = (step, drogue)
         return out + self._complete(step)
+
+    def _accept(self, stream: PairedStream, step: int) -> list[PairedStep[R, D]] | None:
+        """None for a late message of ``stream`` (rule 3, counted); else the older steps it
+        supersedes (rule 2). An accepted message is its stream's newest: any newer one would
+        have superseded its step."""
+        if step <= self.last_step:
+            self.counts.late[stream] += 1
+            return None
+        return self._supersede(step)
 
     def _complete(self, step: int) -> list[PairedStep[R, D]]:
         """Rule 1: both states of ``step`` are there."""
